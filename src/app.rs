@@ -1,0 +1,207 @@
+//! Runs a parsed command. Returns the process exit code: 0 ok, 1 a check or trial failed,
+//! 2 bad input (reported by `main` from the error).
+
+use crate::cli::{Cli, Command};
+use crate::error::{Error, Result};
+use crate::math::Pose;
+use crate::model::hand::resolve_hand_dir;
+use crate::model::report::HandReport;
+use crate::model::{HandModel, ObjectModel, Scene};
+use crate::sim::demo::{run_close, Placement};
+use crate::sim::SimParams;
+use std::path::{Path, PathBuf};
+
+/// What a validated file turned out to be.
+#[derive(Debug)]
+pub enum Validated {
+    /// A hand folder.
+    Hand(Box<HandModel>),
+    /// An object URDF.
+    Object(Box<ObjectModel>),
+    /// A scene file.
+    Scene(Box<Scene>),
+}
+
+/// Validates one path: a hand folder (or a file inside one), an object URDF or a scene JSON.
+pub fn validate_path(path: &Path) -> Result<Validated> {
+    if path.is_dir() {
+        return Ok(Validated::Hand(Box::new(HandModel::load(path)?)));
+    }
+    if !path.exists() {
+        return Err(Error::Io { path: path.to_path_buf(), err: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file") });
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    if dir.join("hand.json").is_file() {
+        return Ok(Validated::Hand(Box::new(HandModel::load(dir)?)));
+    }
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("urdf") => Ok(Validated::Object(Box::new(ObjectModel::load(path)?))),
+        Some("json") => Ok(Validated::Scene(Box::new(Scene::load(path)?))),
+        _ => Err(Error::Usage(format!("{}: don't know how to validate this file (expected a hand folder, .urdf or scene .json)", path.display()))),
+    }
+}
+
+fn describe(v: &Validated) -> String {
+    match v {
+        Validated::Hand(h) => HandReport::new(h).to_string(),
+        Validated::Object(o) => {
+            let (lo, hi) = o.bounds();
+            let s = (hi - lo) * 1e3;
+            format!(
+                "object '{}' ({}): {} shapes, mass {:.3} kg, bounds {:.1} x {:.1} x {:.1} mm, friction {}\n  {}\n",
+                o.name,
+                o.path.display(),
+                o.shapes.len(),
+                o.mass,
+                s.x,
+                s.y,
+                s.z,
+                o.props.friction,
+                o.props.description
+            )
+        }
+        Validated::Scene(s) => {
+            let n = s.human_palm_normal_world();
+            let horizontal = n.z.abs() < std::f32::consts::FRAC_1_SQRT_2;
+            format!(
+                "scene '{}' ({}): grasp {}; object '{}' at [{:.3}, {:.3}, {:.3}] m; {} fixtures; human palm normal [{:.2}, {:.2}, {:.2}] -> {} approach\n",
+                s.name,
+                s.path.display(),
+                s.grasp,
+                s.object.name,
+                s.world_t_object.translation.x,
+                s.world_t_object.translation.y,
+                s.world_t_object.translation.z,
+                s.fixtures.len(),
+                n.x,
+                n.y,
+                n.z,
+                if horizontal { "side" } else { "top" }
+            )
+        }
+    }
+}
+
+fn json_of(v: &Validated) -> serde_json::Value {
+    match v {
+        Validated::Hand(h) => serde_json::to_value(HandReport::new(h)).unwrap_or_default(),
+        Validated::Object(o) => serde_json::json!({ "object": o.name, "mass_kg": o.mass, "shapes": o.shapes.len(), "props": o.props }),
+        Validated::Scene(s) => serde_json::json!({ "scene": s.name, "grasp": s.grasp.id(), "object": s.object.name }),
+    }
+}
+
+/// Loads the table for a close demo: explicit, else `table.urdf` beside the object.
+fn table_for(object: &Path, table: Option<&PathBuf>) -> Result<Vec<(ObjectModel, Pose)>> {
+    let p = match table {
+        Some(p) => Some(p.clone()),
+        None => {
+            let t = object.parent().unwrap_or(Path::new(".")).join("table.urdf");
+            t.is_file().then_some(t)
+        }
+    };
+    Ok(match p {
+        Some(p) => vec![(ObjectModel::load(&p)?, Pose::IDENTITY)],
+        None => vec![],
+    })
+}
+
+fn files_in(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.extension().and_then(|e| e.to_str()) == Some(ext)).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn hand_dirs(hands_dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(hands_dir)
+        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.join("hand.json").is_file()).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
+pub fn run(cli: Cli) -> Result<i32> {
+    match &cli.command {
+        Command::Validate { files, json } => {
+            let mut failed = 0;
+            for f in files {
+                match validate_path(f) {
+                    Ok(v) if *json => println!("{}", json_of(&v)),
+                    Ok(v) => print!("{}", describe(&v)),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        failed += 1;
+                    }
+                }
+            }
+            Ok(if failed > 0 { 2 } else { 0 })
+        }
+        Command::Close { hand, preshape, object, table, placement, gap_mm, json } => {
+            let hand = HandModel::load(&resolve_hand_dir(&cli.hands_dir, hand)?)?;
+            let obj = ObjectModel::load(object)?;
+            let fixtures = table_for(object, table.as_ref())?;
+            if !gap_mm.is_finite() {
+                return Err(Error::Usage(format!("--gap-mm must be a finite number, got {gap_mm}")));
+            }
+            let r = run_close(&hand, preshape, &obj, &fixtures, *placement, gap_mm / 1e3, &SimParams::default())?;
+            if *json {
+                println!("{}", serde_json::to_string_pretty(&r).map_err(|e| Error::Sim(e.to_string()))?);
+            } else {
+                print!("{r}");
+            }
+            Ok(if r.contacts.is_empty() || r.max_self_contacts > 0 { 1 } else { 0 })
+        }
+        Command::Demo { objects_dir, scenes_dir } => {
+            let mut failed = 0;
+            let mut paths: Vec<PathBuf> = hand_dirs(&cli.hands_dir);
+            paths.extend(files_in(objects_dir, "urdf"));
+            paths.extend(files_in(scenes_dir, "json"));
+            if paths.is_empty() {
+                return Err(Error::Usage(format!("nothing to validate in {}, {}, {}", cli.hands_dir.display(), objects_dir.display(), scenes_dir.display())));
+            }
+            for p in &paths {
+                match validate_path(p) {
+                    Ok(v) => print!("{}", describe(&v)),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        failed += 1;
+                    }
+                }
+            }
+            let cyl = objects_dir.join("large_cylinder.urdf");
+            let demos = [("barrett", "wrap"), ("karlsruhe", "power"), ("human", "large_diameter")];
+            for (h, p) in demos {
+                let dir = cli.hands_dir.join(h);
+                if !dir.is_dir() || !cyl.is_file() {
+                    continue;
+                }
+                let hand = HandModel::load(&dir)?;
+                let obj = ObjectModel::load(&cyl)?;
+                let r = run_close(&hand, p, &obj, &table_for(&cyl, None)?, Placement::Side, 0.002, &SimParams::default())?;
+                print!("{r}");
+                if r.contacts.is_empty() || r.max_self_contacts > 0 {
+                    failed += 1;
+                }
+            }
+            println!("demo: {} files validated, {} failures", paths.len(), failed);
+            Ok(if failed > 0 { 1 } else { 0 })
+        }
+        Command::List { scenes_dir } => {
+            for d in hand_dirs(&cli.hands_dir) {
+                match HandModel::load(&d) {
+                    Ok(h) => println!("hand {:<10} preshapes: {}", h.name, h.preshapes.keys().cloned().collect::<Vec<_>>().join(", ")),
+                    Err(e) => println!("hand {} (error: {e})", d.display()),
+                }
+            }
+            for s in files_in(scenes_dir, "json") {
+                match Scene::load(&s) {
+                    Ok(sc) => println!("scene {:<15} grasp {}", sc.name, sc.grasp),
+                    Err(e) => println!("scene {} (error: {e})", s.display()),
+                }
+            }
+            Ok(0)
+        }
+    }
+}

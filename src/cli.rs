@@ -1,0 +1,71 @@
+//! Command-line syntax (clap derive). Parsing only; [`crate::app`] resolves and runs.
+
+use crate::sim::demo::Placement;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// graspmap: human-to-robot grasp mapping benchmark (Romero, Kjellström & Kragic).
+#[derive(Parser, Debug)]
+#[command(name = "graspmap", version, about)]
+pub struct Cli {
+    /// Folder holding one sub-folder per hand.
+    #[arg(long, global = true, default_value = "hands")]
+    pub hands_dir: PathBuf,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Check hand folders, URDFs, object URDFs or scene files and print their structure.
+    Validate {
+        /// Files or hand folders (a hand's .urdf or any of its .json files validates the hand).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Close a preshape with the hand held still beside/above an object; print the contacts.
+    Close {
+        /// Hand name (folder under --hands-dir) or path to a hand folder.
+        #[arg(long)]
+        hand: String,
+        /// Preshape name (see the hand's preshapes.json).
+        #[arg(long)]
+        preshape: String,
+        /// Object URDF.
+        #[arg(long)]
+        object: PathBuf,
+        /// Table URDF (default: table.urdf beside the object, if present).
+        #[arg(long)]
+        table: Option<PathBuf>,
+        /// Palm placement relative to the object.
+        #[arg(long, value_enum, default_value = "side")]
+        placement: Placement,
+        /// Gap between the palm and the object's bounding box, mm.
+        #[arg(long, default_value_t = 2.0)]
+        gap_mm: f32,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The main job for now: validate every shipped hand, object and scene, then run a close
+    /// demo per hand.
+    Demo {
+        /// Objects folder.
+        #[arg(long, default_value = "objects")]
+        objects_dir: PathBuf,
+        /// Scenes folder.
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+    },
+    /// List hands, their preshapes, and the scenes.
+    List {
+        /// Scenes folder.
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+    },
+}

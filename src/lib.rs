@@ -1,0 +1,15 @@
+//! graspmap: a physics-simulation benchmark harness for human-to-robot grasp mapping
+//! (Romero, Kjellström & Kragic). See the README for what it measures and how to run it.
+#![warn(missing_docs)]
+
+pub mod app;
+pub mod cli;
+pub mod error;
+pub mod grasp;
+pub mod math;
+pub mod model;
+pub mod sim;
+pub mod vf;
+
+pub use error::{Error, Result};
+pub use grasp::GraspType;

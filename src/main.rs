@@ -1,0 +1,14 @@
+//! The `graspmap` binary: parse arguments, run, print errors with their file and element.
+use clap::Parser;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = graspmap::cli::Cli::parse();
+    match graspmap::app::run(cli) {
+        Ok(code) => ExitCode::from(code as u8),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! Small pose helpers on rapier's glam types (f32). Frames follow REP-103: metres, radians,
+//! z up. Names read `a_T_b` = pose of frame b in frame a.
+
+pub use rapier3d::math::{Pose, Rotation as Quat, Vector as Vec3};
+
+/// URDF `xyz`/`rpy` (fixed-axis roll about x, then pitch about y, then yaw about z) to a pose.
+pub fn pose_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+    let q = Quat::from_euler(glam::EulerRot::ZYX, rpy[2] as f32, rpy[1] as f32, rpy[0] as f32);
+    Pose::from_parts(Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32), q)
+}
+
+/// Roll/pitch/yaw (URDF convention) of a rotation.
+pub fn rpy_of(q: Quat) -> [f32; 3] {
+    let (yaw, pitch, roll) = q.to_euler(glam::EulerRot::ZYX);
+    [roll, pitch, yaw]
+}
+
+/// Vector as a plain array (for serde output).
+pub fn arr(v: Vec3) -> [f32; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Plain array to vector.
+pub fn vec3(a: [f32; 3]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+/// Rotation taking unit `from` onto unit `to` (shortest arc).
+pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
+    Quat::from_rotation_arc(from.normalize(), to.normalize())
+}

@@ -1,0 +1,13 @@
+//! Immutable models read from files: hands, objects, scenes. Compiled once, shared by `&`
+//! across trials (`Send + Sync`); nothing here is mutated by a trial.
+
+pub mod hand;
+pub mod object;
+pub mod report;
+pub mod scene;
+pub mod urdf;
+
+pub use hand::{FingerId, HandModel};
+pub use object::ObjectModel;
+pub use scene::Scene;
+pub use urdf::{JointId, KinematicTree, LinkId};

@@ -1,0 +1,190 @@
+//! Scene files (`scenes/*.json`, schema version 1): the object and its true pose on the table,
+//! fixtures, the human grasp and the human palm pose relative to the object (SPEC §2), and a
+//! camera for the vision stage. Unknown fields are an error. Paths are relative to the scene.
+
+use super::object::ObjectModel;
+use crate::error::{read_json, Error, Result};
+use crate::grasp::GraspType;
+use crate::math::{pose_from_xyz_rpy, Pose, Quat, Vec3};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A pose in a scene file: position plus either URDF roll/pitch/yaw or two axes of the rotated
+/// frame (x and z; y = z × x, x re-orthogonalised against z). No rotation given: identity.
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPose {
+    /// Position, m.
+    pub xyz: [f64; 3],
+    /// [roll, pitch, yaw], rad.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpy: Option<[f64; 3]>,
+    /// Frame x axis (with `z_axis`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_axis: Option<[f64; 3]>,
+    /// Frame z axis (with `x_axis`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_axis: Option<[f64; 3]>,
+}
+
+/// A placed URDF.
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPlaced {
+    /// URDF path, relative to the scene file.
+    pub urdf: String,
+    /// Pose in the world frame.
+    pub pose: RawPose,
+}
+
+/// Camera for the vision stage (pinhole).
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Camera {
+    /// Eye position, world, m.
+    pub position: [f64; 3],
+    /// Point looked at, world, m.
+    pub look_at: [f64; 3],
+    /// Up hint (default: +z).
+    #[serde(default = "d_up")]
+    pub up: [f64; 3],
+    /// Vertical field of view, degrees (default: 40).
+    #[serde(default = "d_fov")]
+    pub fov_deg: f64,
+    /// Image width, px (default: 128).
+    #[serde(default = "d_px")]
+    pub width: u32,
+    /// Image height, px (default: 128).
+    #[serde(default = "d_px")]
+    pub height: u32,
+}
+fn d_up() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn d_fov() -> f64 {
+    40.0
+}
+fn d_px() -> u32 {
+    128
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    version: u32,
+    name: String,
+    #[serde(default)]
+    description: String,
+    grasp: u8,
+    object: RawPlaced,
+    #[serde(default)]
+    fixtures: Vec<RawPlaced>,
+    human_palm_in_object: RawPose,
+    camera: Camera,
+}
+
+/// A compiled scene. The true object pose lives here; the robot side never sees this type
+/// (it receives a believed pose only).
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Scene file.
+    pub path: PathBuf,
+    /// Scene name.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// Human grasp type G_h.
+    pub grasp: GraspType,
+    /// The object.
+    pub object: ObjectModel,
+    /// True object pose p_o in the world.
+    pub world_t_object: Pose,
+    /// Static bodies (table, stands) with their world poses.
+    pub fixtures: Vec<(ObjectModel, Pose)>,
+    /// Human palm frame in the object frame (p_h→o, o_h→o).
+    pub object_t_palm: Pose,
+    /// Camera for rendering.
+    pub camera: Camera,
+}
+
+fn rotation_of(p: &RawPose, path: &Path, el: &str) -> Result<Quat> {
+    Ok(match (p.rpy, p.x_axis, p.z_axis) {
+        (None, None, None) => Quat::IDENTITY,
+        (Some(rpy), None, None) => {
+            if rpy.iter().any(|v| !v.is_finite()) {
+                return Err(Error::invalid(path, el, "rpy has a non-finite value"));
+            }
+            pose_from_xyz_rpy([0.0; 3], rpy).rotation
+        }
+        (None, Some(x_axis), Some(z_axis)) => {
+            let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+            let z = v(z_axis);
+            let x0 = v(x_axis);
+            if !(z.is_finite() && x0.is_finite()) || z.length() < 1e-6 {
+                return Err(Error::invalid(path, el, "x_axis/z_axis must be finite and non-zero"));
+            }
+            let z = z.normalize();
+            let x = x0 - z * x0.dot(z);
+            if x.length() < 1e-6 {
+                return Err(Error::invalid(path, el, "x_axis is parallel to z_axis"));
+            }
+            let x = x.normalize();
+            let y = z.cross(x);
+            Quat::from_mat3(&glam::Mat3::from_cols(x, y, z)).normalize()
+        }
+        _ => return Err(Error::invalid(path, el, "give either rpy, or both x_axis and z_axis")),
+    })
+}
+
+fn pose_of(p: &RawPose, path: &Path, el: &str) -> Result<Pose> {
+    if p.xyz.iter().any(|v| !v.is_finite()) {
+        return Err(Error::invalid(path, el, format!("xyz {:?} has a non-finite value", p.xyz)));
+    }
+    let r = rotation_of(p, path, el)?;
+    Ok(Pose::from_parts(Vec3::new(p.xyz[0] as f32, p.xyz[1] as f32, p.xyz[2] as f32), r))
+}
+
+impl Scene {
+    /// Loads and compiles a scene file and the URDFs it names.
+    pub fn load(path: &Path) -> Result<Scene> {
+        // serde_json cannot parse NaN, so non-finite values only arrive as huge literals; the
+        // finiteness checks below still catch 1e999 → inf.
+        let raw: RawScene = read_json(path)?;
+        if raw.version != 1 {
+            return Err(Error::invalid(path, "version", format!("unsupported version {} (this graspmap reads version 1)", raw.version)));
+        }
+        let grasp = GraspType::try_from(raw.grasp).map_err(|e| Error::invalid(path, "grasp", e))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let object = ObjectModel::load(&dir.join(&raw.object.urdf))?;
+        if object.mass <= 0.0 {
+            return Err(Error::invalid(path, "object", format!("{} has no mass; a grasped object must be dynamic", object.path.display())));
+        }
+        let world_t_object = pose_of(&raw.object.pose, path, "object.pose")?;
+        let mut fixtures = Vec::new();
+        for (i, f) in raw.fixtures.iter().enumerate() {
+            let m = ObjectModel::load(&dir.join(&f.urdf))?;
+            fixtures.push((m, pose_of(&f.pose, path, &format!("fixtures[{i}].pose"))?));
+        }
+        let object_t_palm = pose_of(&raw.human_palm_in_object, path, "human_palm_in_object")?;
+        let c = &raw.camera;
+        if c.position.iter().chain(&c.look_at).chain(&c.up).any(|v| !v.is_finite()) || !(c.fov_deg > 0.0 && c.fov_deg < 180.0) || c.width == 0 || c.height == 0 {
+            return Err(Error::invalid(path, "camera", "needs finite position/look_at/up, 0 < fov_deg < 180 and a non-empty image size"));
+        }
+        Ok(Scene {
+            path: path.to_path_buf(),
+            name: raw.name,
+            description: raw.description,
+            grasp,
+            object,
+            world_t_object,
+            fixtures,
+            object_t_palm,
+            camera: raw.camera,
+        })
+    }
+
+    /// Human palm normal in the world frame (unit).
+    pub fn human_palm_normal_world(&self) -> Vec3 {
+        (self.world_t_object * self.object_t_palm).rotation * Vec3::Z
+    }
+}

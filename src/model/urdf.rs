@@ -1,0 +1,464 @@
+//! URDF → [`KinematicTree`]: the compile step. All semantic checks live here (tree shape,
+//! limits, masses, finiteness, mimic targets, geometry) and every error names the file and the
+//! element, e.g. `hands/barrett/barrett.urdf: joint 'f1_j2': lower 1.2 > upper 0.4`.
+//!
+//! Only standard URDF is accepted: box, cylinder, sphere (and mesh, which this version rejects
+//! with a clear message after checking the file exists). urdf-rs also parses a nonstandard
+//! `<capsule>`; we refuse it so our models load in ROS, MuJoCo and PyBullet too.
+
+use crate::error::{Error, Result};
+use crate::math::{pose_from_xyz_rpy, Pose, Vec3};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Index of a link in [`KinematicTree::links`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct LinkId(pub usize);
+
+/// Index of a joint in [`KinematicTree::joints`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+pub struct JointId(pub usize);
+
+/// A primitive collision or visual shape in its link's frame. URDF conventions: box by full
+/// size, cylinder along its local z.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Geometry {
+    /// Full edge lengths, m.
+    Box {
+        /// (x, y, z) edge lengths, m.
+        size: Vec3,
+    },
+    /// Cylinder along local z, m.
+    Cylinder {
+        /// Radius, m.
+        radius: f32,
+        /// Length along z, m.
+        length: f32,
+    },
+    /// Sphere, m.
+    Sphere {
+        /// Radius, m.
+        radius: f32,
+    },
+}
+
+/// One `<collision>` element.
+#[derive(Clone, Debug)]
+pub struct Shape {
+    /// Pose of the shape in the link frame.
+    pub origin: Pose,
+    /// The primitive.
+    pub geometry: Geometry,
+}
+
+/// `<inertial>`: mass (kg), centre of mass in the link frame (m), inertia about the COM (kg·m²,
+/// expressed in the inertial origin's frame, [ixx, iyy, izz, ixy, ixz, iyz]).
+#[derive(Clone, Debug)]
+pub struct Inertial {
+    /// Mass, kg.
+    pub mass: f32,
+    /// Inertial frame in the link frame.
+    pub origin: Pose,
+    /// [ixx, iyy, izz, ixy, ixz, iyz], kg·m².
+    pub inertia: [f32; 6],
+}
+
+/// One `<link>`.
+#[derive(Clone, Debug)]
+pub struct Link {
+    /// Link name.
+    pub name: String,
+    /// `None` when the URDF gives no inertial (allowed only for links on fixed joints).
+    pub inertial: Option<Inertial>,
+    /// Collision shapes.
+    pub collisions: Vec<Shape>,
+}
+
+/// Joint type (the subset the harness simulates).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    /// Hinge about `axis`, limited.
+    Revolute,
+    /// Slider along `axis`, limited.
+    Prismatic,
+    /// Rigid attachment.
+    Fixed,
+}
+
+/// `<limit>`: position range (rad or m), effort (N·m or N) and velocity (rad/s or m/s).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Limit {
+    /// Lower position bound.
+    pub lower: f32,
+    /// Upper position bound.
+    pub upper: f32,
+    /// Maximum effort: used as the actuator's stall torque.
+    pub effort: f32,
+    /// Maximum speed: used as the actuator's closing speed unless a preshape says otherwise.
+    pub velocity: f32,
+}
+
+/// `<mimic>`: q = multiplier · q_leader + offset.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Mimic {
+    /// The joint followed.
+    pub leader: JointId,
+    /// Coupling ratio.
+    pub multiplier: f32,
+    /// Offset, rad or m.
+    pub offset: f32,
+}
+
+/// One `<joint>`.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    /// Joint name.
+    pub name: String,
+    /// Type.
+    pub kind: JointKind,
+    /// Parent link.
+    pub parent: LinkId,
+    /// Child link.
+    pub child: LinkId,
+    /// Child frame in the parent frame at q = 0.
+    pub origin: Pose,
+    /// Unit axis in the joint (= child) frame.
+    pub axis: Vec3,
+    /// Limits (movable joints only).
+    pub limit: Option<Limit>,
+    /// Coupling to another joint, if any.
+    pub mimic: Option<Mimic>,
+}
+
+impl Joint {
+    /// Movable and not a mimic follower: a degree of freedom with its own actuator.
+    pub fn is_actuated(&self) -> bool {
+        self.kind != JointKind::Fixed && self.mimic.is_none()
+    }
+    /// Revolute or prismatic.
+    pub fn is_movable(&self) -> bool {
+        self.kind != JointKind::Fixed
+    }
+}
+
+/// A compiled, validated URDF tree. Immutable; `Send + Sync`.
+#[derive(Clone, Debug)]
+pub struct KinematicTree {
+    /// `<robot name>`.
+    pub name: String,
+    /// The file it came from (for error messages downstream).
+    pub path: PathBuf,
+    /// Links; index = [`LinkId`].
+    pub links: Vec<Link>,
+    /// Joints; index = [`JointId`], ordered so that every joint comes after the joint of its
+    /// parent link (a topological order, root first).
+    pub joints: Vec<Joint>,
+    /// The single link with no parent.
+    pub root: LinkId,
+    /// For each link, the joint whose child it is (`None` for the root).
+    pub parent_joint: Vec<Option<JointId>>,
+}
+
+impl KinematicTree {
+    /// Finds a link by name.
+    pub fn link(&self, name: &str) -> Option<LinkId> {
+        self.links.iter().position(|l| l.name == name).map(LinkId)
+    }
+    /// Finds a joint by name.
+    pub fn joint(&self, name: &str) -> Option<JointId> {
+        self.joints.iter().position(|j| j.name == name).map(JointId)
+    }
+    /// Link by id.
+    pub fn link_ref(&self, id: LinkId) -> &Link {
+        &self.links[id.0]
+    }
+    /// Joint by id.
+    pub fn joint_ref(&self, id: JointId) -> &Joint {
+        &self.joints[id.0]
+    }
+    /// Joints with their own actuator (movable, not mimic).
+    pub fn actuated(&self) -> impl Iterator<Item = JointId> + '_ {
+        self.joints.iter().enumerate().filter(|(_, j)| j.is_actuated()).map(|(i, _)| JointId(i))
+    }
+    /// Mimic followers.
+    pub fn coupled(&self) -> impl Iterator<Item = JointId> + '_ {
+        self.joints.iter().enumerate().filter(|(_, j)| j.mimic.is_some()).map(|(i, _)| JointId(i))
+    }
+    /// Sum of link masses, kg.
+    pub fn total_mass(&self) -> f32 {
+        self.links.iter().filter_map(|l| l.inertial.as_ref()).map(|i| i.mass).sum()
+    }
+    /// Full joint vector (one entry per joint, fixed joints 0) from values of the actuated
+    /// joints; mimic joints follow their leaders exactly.
+    pub fn expand(&self, actuated: &[(JointId, f32)]) -> Vec<f32> {
+        let mut q = vec![0.0; self.joints.len()];
+        for &(j, v) in actuated {
+            q[j.0] = v;
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            if let Some(m) = j.mimic {
+                q[i] = m.multiplier * q[m.leader.0] + m.offset;
+            }
+        }
+        q
+    }
+    /// World pose of every link for joint values `q` (one per joint) with the root at `base`.
+    pub fn forward_kinematics(&self, q: &[f32], base: Pose) -> Vec<Pose> {
+        let mut poses = vec![Pose::IDENTITY; self.links.len()];
+        poses[self.root.0] = base;
+        for (i, j) in self.joints.iter().enumerate() {
+            let motion = match j.kind {
+                JointKind::Revolute => Pose::from_rotation(crate::math::Quat::from_axis_angle(j.axis, q[i])),
+                JointKind::Prismatic => Pose::from_translation(j.axis * q[i]),
+                JointKind::Fixed => Pose::IDENTITY,
+            };
+            poses[j.child.0] = poses[j.parent.0] * j.origin * motion;
+        }
+        poses
+    }
+}
+
+fn finite3(v: [f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn pose_of(p: &urdf_rs::Pose, path: &Path, element: &str) -> Result<Pose> {
+    if !finite3(p.xyz.0) || !finite3(p.rpy.0) {
+        return Err(Error::invalid(path, element, "origin has a non-finite value"));
+    }
+    Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
+}
+
+fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geometry> {
+    let pos = |v: f64, what: &str| -> Result<f32> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v as f32)
+        } else {
+            Err(Error::invalid(path, element, format!("{what} must be a positive number, got {v}")))
+        }
+    };
+    Ok(match g {
+        urdf_rs::Geometry::Box { size } => Geometry::Box {
+            size: Vec3::new(pos(size.0[0], "box size")?, pos(size.0[1], "box size")?, pos(size.0[2], "box size")?),
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => {
+            Geometry::Cylinder { radius: pos(*radius, "cylinder radius")?, length: pos(*length, "cylinder length")? }
+        }
+        urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: pos(*radius, "sphere radius")? },
+        urdf_rs::Geometry::Capsule { .. } => {
+            return Err(Error::invalid(
+                path,
+                element,
+                "<capsule> is not standard URDF (ROS/PyBullet reject it); use a cylinder plus spheres",
+            ))
+        }
+        urdf_rs::Geometry::Mesh { filename, .. } => {
+            let file = path.parent().unwrap_or(Path::new(".")).join(filename.trim_start_matches("file://"));
+            if !file.exists() {
+                return Err(Error::invalid(path, element, format!("mesh file '{}' not found", file.display())));
+            }
+            return Err(Error::invalid(
+                path,
+                element,
+                format!("mesh collision geometry ('{filename}') is not supported yet; use box, cylinder or sphere"),
+            ));
+        }
+    })
+}
+
+/// Parses and compiles a URDF file.
+pub fn load(path: &Path) -> Result<KinematicTree> {
+    let text = crate::error::read_to_string(path)?;
+    compile_str(&text, path)
+}
+
+/// Compiles URDF text; `path` is used for error messages and relative mesh paths.
+pub fn compile_str(text: &str, path: &Path) -> Result<KinematicTree> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| Error::parse(path, format!("not valid URDF: {e}")))?;
+    compile(&robot, path)
+}
+
+/// Compiles a parsed `urdf_rs::Robot`.
+pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
+    if robot.links.is_empty() {
+        return Err(Error::invalid(path, format!("robot '{}'", robot.name), "has no links"));
+    }
+    let mut links = Vec::with_capacity(robot.links.len());
+    for l in &robot.links {
+        let el = format!("link '{}'", l.name);
+        if links.iter().any(|x: &Link| x.name == l.name) {
+            return Err(Error::invalid(path, el, "duplicate link name"));
+        }
+        let m = l.inertial.mass.value;
+        let ine = &l.inertial.inertia;
+        let inertia = [ine.ixx, ine.iyy, ine.izz, ine.ixy, ine.ixz, ine.iyz];
+        if !m.is_finite() || m < 0.0 || inertia.iter().any(|v| !v.is_finite()) {
+            return Err(Error::invalid(path, el, format!("mass must be finite and >= 0, got {m}")));
+        }
+        let inertial = if m > 0.0 {
+            if ine.ixx < 0.0 || ine.iyy < 0.0 || ine.izz < 0.0 {
+                return Err(Error::invalid(path, el, "inertia diagonal must be >= 0"));
+            }
+            Some(Inertial {
+                mass: m as f32,
+                origin: pose_of(&l.inertial.origin, path, &el)?,
+                inertia: inertia.map(|v| v as f32),
+            })
+        } else {
+            None
+        };
+        let mut collisions = Vec::new();
+        for (k, c) in l.collision.iter().enumerate() {
+            let cel = format!("link '{}' collision {}", l.name, k);
+            collisions.push(Shape { origin: pose_of(&c.origin, path, &cel)?, geometry: geometry_of(&c.geometry, path, &cel)? });
+        }
+        for (k, v) in l.visual.iter().enumerate() {
+            let vel = format!("link '{}' visual {}", l.name, k);
+            pose_of(&v.origin, path, &vel)?;
+            if let urdf_rs::Geometry::Mesh { filename, .. } = &v.geometry {
+                let file = path.parent().unwrap_or(Path::new(".")).join(filename.trim_start_matches("file://"));
+                if !filename.starts_with("package://") && !file.exists() {
+                    return Err(Error::invalid(path, vel, format!("mesh file '{}' not found", file.display())));
+                }
+            }
+        }
+        links.push(Link { name: l.name.clone(), inertial, collisions });
+    }
+    let find_link = |name: &str, el: &str| -> Result<LinkId> {
+        links
+            .iter()
+            .position(|l| l.name == name)
+            .map(LinkId)
+            .ok_or_else(|| Error::invalid(path, el, format!("refers to missing link '{name}'")))
+    };
+    // Raw joints in file order first; sorted topologically below.
+    let mut raw = Vec::with_capacity(robot.joints.len());
+    for j in &robot.joints {
+        let el = format!("joint '{}'", j.name);
+        if raw.iter().any(|(_, x): &(&urdf_rs::Joint, Joint)| x.name == j.name) {
+            return Err(Error::invalid(path, el, "duplicate joint name"));
+        }
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            ref other => {
+                return Err(Error::invalid(
+                    path,
+                    el,
+                    format!("joint type {other:?} is not supported (use revolute, prismatic or fixed)"),
+                ))
+            }
+        };
+        let parent = find_link(&j.parent.link, &el)?;
+        let child = find_link(&j.child.link, &el)?;
+        if parent == child {
+            return Err(Error::invalid(path, el, "parent and child are the same link"));
+        }
+        let origin = pose_of(&j.origin, path, &el)?;
+        let mut axis = Vec3::new(0.0, 0.0, 0.0);
+        let mut limit = None;
+        if kind != JointKind::Fixed {
+            let a = j.axis.xyz.0;
+            let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            if !finite3(a) || n < 1e-9 {
+                return Err(Error::invalid(path, el, format!("axis {a:?} must be finite and non-zero")));
+            }
+            axis = Vec3::new((a[0] / n) as f32, (a[1] / n) as f32, (a[2] / n) as f32);
+            let l = &j.limit;
+            if !(l.lower.is_finite() && l.upper.is_finite() && l.effort.is_finite() && l.velocity.is_finite()) {
+                return Err(Error::invalid(path, el, "limit has a non-finite value"));
+            }
+            if l.lower > l.upper {
+                return Err(Error::invalid(path, el, format!("lower {} > upper {}", l.lower, l.upper)));
+            }
+            if l.effort < 0.0 || l.velocity < 0.0 {
+                return Err(Error::invalid(path, el, "effort and velocity limits must be >= 0"));
+            }
+            limit = Some(Limit { lower: l.lower as f32, upper: l.upper as f32, effort: l.effort as f32, velocity: l.velocity as f32 });
+        }
+        raw.push((j, Joint { name: j.name.clone(), kind, parent, child, origin, axis, limit, mimic: None }));
+    }
+    // Tree shape: each link has at most one parent joint, exactly one root, no cycles.
+    let mut parent_of: Vec<Option<usize>> = vec![None; links.len()];
+    for (i, (_, j)) in raw.iter().enumerate() {
+        if let Some(prev) = parent_of[j.child.0] {
+            return Err(Error::invalid(
+                path,
+                format!("joint '{}'", j.name),
+                format!("link '{}' already has parent joint '{}' (a link may have one parent)", links[j.child.0].name, raw[prev].1.name),
+            ));
+        }
+        parent_of[j.child.0] = Some(i);
+    }
+    let roots: Vec<usize> = (0..links.len()).filter(|&l| parent_of[l].is_none()).collect();
+    if roots.len() != 1 {
+        let names: Vec<&str> = roots.iter().map(|&l| links[l].name.as_str()).collect();
+        let what = if roots.is_empty() { "the joints form a loop (no root link)".to_string() } else { format!("several root links {names:?}; the links must form one tree") };
+        return Err(Error::invalid(path, format!("robot '{}'", robot.name), what));
+    }
+    let root = LinkId(roots[0]);
+    // Topological order by walking from the root; links never reached are in a cycle.
+    let mut order = Vec::with_capacity(raw.len());
+    let mut stack = vec![root.0];
+    let mut seen = vec![false; links.len()];
+    while let Some(l) = stack.pop() {
+        if seen[l] {
+            continue;
+        }
+        seen[l] = true;
+        for (i, (_, j)) in raw.iter().enumerate().rev() {
+            if j.parent.0 == l {
+                order.push(i);
+                stack.push(j.child.0);
+            }
+        }
+    }
+    if let Some(l) = (0..links.len()).find(|&l| !seen[l]) {
+        return Err(Error::invalid(path, format!("link '{}'", links[l].name), "is part of a joint loop, not reachable from the root"));
+    }
+    // Sort so a joint's parent joint precedes it (the DFS pushes in pre-order already).
+    let mut new_index = vec![0usize; raw.len()];
+    for (k, &i) in order.iter().enumerate() {
+        new_index[i] = k;
+    }
+    let mut joints: Vec<Joint> = order.iter().map(|&i| raw[i].1.clone()).collect();
+    for (k, &i) in order.iter().enumerate() {
+        let (uj, j) = &raw[i];
+        if let Some(m) = &uj.mimic {
+            let el = format!("joint '{}'", j.name);
+            let leader = raw
+                .iter()
+                .position(|(_, x)| x.name == m.joint)
+                .ok_or_else(|| Error::invalid(path, &el, format!("mimic refers to missing joint '{}'", m.joint)))?;
+            if raw[leader].0.mimic.is_some() {
+                return Err(Error::invalid(path, &el, format!("mimics '{}', which is itself a mimic joint", m.joint)));
+            }
+            if raw[leader].1.kind == JointKind::Fixed || j.kind == JointKind::Fixed {
+                return Err(Error::invalid(path, &el, "mimic needs two movable joints"));
+            }
+            let multiplier = m.multiplier.unwrap_or(1.0);
+            let offset = m.offset.unwrap_or(0.0);
+            if !multiplier.is_finite() || !offset.is_finite() {
+                return Err(Error::invalid(path, &el, "mimic multiplier/offset must be finite"));
+            }
+            joints[k].mimic = Some(Mimic { leader: JointId(new_index[leader]), multiplier: multiplier as f32, offset: offset as f32 });
+        }
+    }
+    let mut parent_joint = vec![None; links.len()];
+    for (k, j) in joints.iter().enumerate() {
+        parent_joint[j.child.0] = Some(JointId(k));
+    }
+    // Movable links need mass for the dynamics.
+    for j in &joints {
+        if j.is_movable() && links[j.child.0].inertial.is_none() {
+            return Err(Error::invalid(
+                path,
+                format!("link '{}'", links[j.child.0].name),
+                "is moved by a joint but has no <inertial> mass > 0",
+            ));
+        }
+    }
+    Ok(KinematicTree { name: robot.name.clone(), path: path.to_path_buf(), links, joints, root, parent_joint })
+}

@@ -1,0 +1,10 @@
+//! The physics stage: one Rapier world per trial, built from immutable models.
+
+pub mod close;
+pub mod contacts;
+pub mod demo;
+pub mod params;
+pub mod world;
+
+pub use params::SimParams;
+pub use world::SimWorld;

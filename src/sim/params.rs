@@ -1,0 +1,69 @@
+//! Physics parameters of a trial. Every field documents its default and why; the defaults
+//! come from the measurements in `shared/reference/rapier-notes.md` §5–§7.
+
+use serde::{Deserialize, Serialize};
+
+/// Simulation settings (units: s, Hz, N·m, rad/s).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimParams {
+    /// Time step, s (default: 1/240). 240 Hz keeps fingertip motion < 1 mm per step.
+    pub dt: f32,
+    /// Solver iterations (default: 4); 8 gained little in the measurements.
+    pub solver_iterations: usize,
+    /// Contact stiffness as a natural frequency, Hz (default: 120). Rapier's 30 Hz let light
+    /// links sink 2–8 mm into curved objects; 120 Hz gives ≤ 1.8 mm.
+    pub contact_frequency_hz: f32,
+    /// Contact damping ratio (default: 10, rapier's default).
+    pub contact_damping_ratio: f32,
+    /// Gravity along −z, m/s² (default: 9.81).
+    pub gravity: f32,
+    /// Friction of hand links (default: 0.8, rubber-like pads on plastic/metal).
+    pub hand_friction: f32,
+    /// A closing joint is stalled when |q̇| stays below this, rad/s (default: 0.15; at stall
+    /// the joints creep at 0.06–0.08 rad/s, so 0.05 would never fire).
+    pub stall_velocity: f32,
+    /// ... for at least this long, s (default: 0.05).
+    pub stall_dwell_s: f32,
+    /// Closing gives up after this long, s (default: 3).
+    pub close_timeout_s: f32,
+    /// Time to settle the preshape before anything moves, s (default: 0.05).
+    pub settle_s: f32,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        SimParams {
+            dt: 1.0 / 240.0,
+            solver_iterations: 4,
+            contact_frequency_hz: 120.0,
+            contact_damping_ratio: 10.0,
+            gravity: 9.81,
+            hand_friction: 0.8,
+            stall_velocity: 0.15,
+            stall_dwell_s: 0.05,
+            close_timeout_s: 3.0,
+            settle_s: 0.05,
+        }
+    }
+}
+
+impl SimParams {
+    /// Checks ranges; returns a message naming the bad field.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |v: f32, n: &str| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{n} must be > 0, got {v}")) };
+        pos(self.dt, "dt")?;
+        pos(self.contact_frequency_hz, "contact_frequency_hz")?;
+        pos(self.contact_damping_ratio, "contact_damping_ratio")?;
+        pos(self.stall_velocity, "stall_velocity")?;
+        pos(self.stall_dwell_s, "stall_dwell_s")?;
+        pos(self.close_timeout_s, "close_timeout_s")?;
+        if !(self.gravity.is_finite() && self.hand_friction.is_finite() && self.hand_friction >= 0.0 && self.settle_s >= 0.0) {
+            return Err("gravity, hand_friction and settle_s must be finite (friction, settle >= 0)".into());
+        }
+        if self.solver_iterations == 0 || self.dt > 0.02 {
+            return Err("solver_iterations must be >= 1 and dt <= 0.02 s".into());
+        }
+        Ok(())
+    }
+}

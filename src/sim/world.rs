@@ -1,0 +1,379 @@
+//! Builds one Rapier world for one trial from immutable models (hand, object, fixtures) and
+//! holds the handles that map Rapier bodies back to URDF links and joints.
+//!
+//! Hand: a multibody (reduced coordinates) whose dynamic root is welded by an impulse fixed
+//! joint to a kinematic wrist body; the controller moves the wrist (a kinematic multibody root
+//! ignores `set_next_kinematic_*`, rapier-notes §5.1). Links joined by fixed URDF joints are
+//! merged into one body (their colliders keep their link identity in `user_data`). `<mimic>`
+//! becomes an exact `MultibodyDofCoupling`; URDF effort limits become motor force limits.
+
+use super::params::SimParams;
+use crate::error::{Error, Result};
+use crate::math::{rotation_arc, Pose, Vec3};
+use crate::model::urdf::{Geometry, JointKind, KinematicTree, Shape};
+use crate::model::{HandModel, JointId, LinkId, ObjectModel};
+use rapier3d::prelude::*;
+
+/// Collision group of hand colliders.
+pub const HAND_GROUP: Group = Group::GROUP_1;
+/// Collision group of the grasped object.
+pub const OBJECT_GROUP: Group = Group::GROUP_2;
+/// Collision group of fixtures (table, stands).
+pub const FIXTURE_GROUP: Group = Group::GROUP_3;
+
+/// What a collider belongs to, decoded from its `user_data`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColliderTag {
+    /// A hand link.
+    Hand(LinkId),
+    /// The grasped object.
+    Object,
+    /// Fixture number i.
+    Fixture(usize),
+}
+
+impl ColliderTag {
+    fn encode(self) -> u128 {
+        match self {
+            ColliderTag::Hand(l) => 1 | ((l.0 as u128) << 8),
+            ColliderTag::Object => 2,
+            ColliderTag::Fixture(i) => 3 | ((i as u128) << 8),
+        }
+    }
+    /// Decodes a collider's user data.
+    pub fn decode(u: u128) -> Option<ColliderTag> {
+        let idx = (u >> 8) as usize;
+        match u & 0xff {
+            1 => Some(ColliderTag::Hand(LinkId(idx))),
+            2 => Some(ColliderTag::Object),
+            3 => Some(ColliderTag::Fixture(idx)),
+            _ => None,
+        }
+    }
+}
+
+/// Handles of the hand in a world, index-aligned with the [`HandModel`]'s tree.
+#[derive(Clone, Debug)]
+pub struct HandRig {
+    /// Kinematic wrist body the controller moves.
+    pub wrist: RigidBodyHandle,
+    /// Dynamic root body (multibody root).
+    pub root: RigidBodyHandle,
+    /// Body carrying each link (index = LinkId; fixed-joint children share their parent's).
+    pub link_body: Vec<RigidBodyHandle>,
+    /// Pose of each link frame in its body frame.
+    pub body_t_link: Vec<Pose>,
+    /// Multibody joint handle of each movable joint (index = JointId).
+    pub joint: Vec<Option<MultibodyJointHandle>>,
+    /// Pose of the hand base (root link) in the wrist body frame (identity: they coincide).
+    pub wrist_t_base: Pose,
+}
+
+/// One trial's physics state: the world plus the handles into it.
+pub struct SimWorld {
+    /// The Rapier world.
+    pub pw: PhysicsWorld,
+    /// Hand handles.
+    pub hand: HandRig,
+    /// The grasped object's body.
+    pub object: RigidBodyHandle,
+    /// Simulated time, s.
+    pub t: f32,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+fn shape_of(g: &Geometry) -> (SharedShape, Pose) {
+    match *g {
+        Geometry::Box { size } => (SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0), Pose::IDENTITY),
+        // URDF cylinders run along z, Rapier's along y.
+        Geometry::Cylinder { radius, length } => (
+            SharedShape::cylinder(length / 2.0, radius),
+            Pose::from_rotation(rotation_arc(Vec3::Y, Vec3::Z)),
+        ),
+        Geometry::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
+    }
+}
+
+/// Volume of a primitive, m³ (used to spread a link's mass over its shapes).
+pub fn volume(g: &Geometry) -> f32 {
+    match *g {
+        Geometry::Box { size } => size.x * size.y * size.z,
+        Geometry::Cylinder { radius, length } => std::f32::consts::PI * radius * radius * length,
+        Geometry::Sphere { radius } => 4.0 / 3.0 * std::f32::consts::PI * radius.powi(3),
+    }
+}
+
+fn collider_for(s: &Shape, body_t_link: Pose, tag: ColliderTag, groups: InteractionGroups, friction: f32) -> ColliderBuilder {
+    let (shape, fix) = shape_of(&s.geometry);
+    ColliderBuilder::new(shape)
+        .position(body_t_link * s.origin * fix)
+        .density(0.0)
+        .friction(friction)
+        .collision_groups(groups)
+        .user_data(tag.encode())
+        .active_events(ActiveEvents::COLLISION_EVENTS)
+}
+
+fn inertia_matrix(i: [f32; 6]) -> glam::Mat3 {
+    let [xx, yy, zz, xy, xz, yz] = i;
+    glam::Mat3::from_cols(Vec3::new(xx, xy, xz), Vec3::new(xy, yy, yz), Vec3::new(xz, yz, zz))
+}
+
+/// Body-level mass properties from the URDF inertials of the links merged into a body.
+fn body_mass_properties(tree: &KinematicTree, members: &[(LinkId, Pose)]) -> MassProperties {
+    let mut total = MassProperties::default();
+    for &(l, body_t_link) in members {
+        if let Some(ine) = &tree.link_ref(l).inertial {
+            let f = body_t_link * ine.origin;
+            let r = glam::Mat3::from_quat(f.rotation);
+            let ib = r * inertia_matrix(ine.inertia) * r.transpose();
+            total += MassProperties::with_inertia_matrix(f.translation, ine.mass, ib);
+        }
+    }
+    total
+}
+
+impl SimWorld {
+    /// Builds the world: fixtures at their poses, the object at `world_t_object` (its TRUE
+    /// pose), and the hand with its base at `world_t_base` and joints at `q_open` (one value
+    /// per joint of the hand tree; mimic joints must already follow their leaders).
+    pub fn build(
+        hand: &HandModel,
+        world_t_base: Pose,
+        q_open: &[f32],
+        object: &ObjectModel,
+        world_t_object: Pose,
+        fixtures: &[(ObjectModel, Pose)],
+        params: &SimParams,
+    ) -> Result<SimWorld> {
+        params.validate().map_err(Error::Usage)?;
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vec3::new(0.0, 0.0, -params.gravity);
+        let ip = &mut pw.integration_parameters;
+        ip.dt = params.dt;
+        ip.num_solver_iterations = params.solver_iterations;
+        ip.contact_softness.natural_frequency = params.contact_frequency_hz;
+        ip.contact_softness.damping_ratio = params.contact_damping_ratio;
+        // Sensing needs fresh contact points every step (recycling freezes them for ~5 cm).
+        ip.contact_recycling = false;
+
+        let all = Group::ALL;
+        for (i, (f, pose)) in fixtures.iter().enumerate() {
+            let b = pw.insert_body(RigidBodyBuilder::fixed().pose(*pose));
+            for s in &f.shapes {
+                let c = collider_for(s, Pose::IDENTITY, ColliderTag::Fixture(i), InteractionGroups::new(FIXTURE_GROUP, HAND_GROUP | OBJECT_GROUP, InteractionTestMode::And), f.props.friction)
+                    .restitution(f.props.restitution);
+                pw.insert_collider(c, Some(b));
+            }
+        }
+        let object_body = pw.insert_body(RigidBodyBuilder::dynamic().pose(world_t_object).ccd_enabled(false));
+        let vol: f32 = object.shapes.iter().map(|s| volume(&s.geometry)).sum();
+        for s in &object.shapes {
+            let c = collider_for(s, Pose::IDENTITY, ColliderTag::Object, InteractionGroups::new(OBJECT_GROUP, all, InteractionTestMode::And), object.props.friction)
+                .restitution(object.props.restitution)
+                .mass(object.mass * volume(&s.geometry) / vol);
+            pw.insert_collider(c, Some(object_body));
+        }
+
+        let hand_rig = build_hand(&mut pw, hand, world_t_base, q_open, params)?;
+        Ok(SimWorld { pw, hand: hand_rig, object: object_body, t: 0.0, steps: 0 })
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) {
+        self.pw.step();
+        self.t += self.pw.integration_parameters.dt;
+        self.steps += 1;
+    }
+
+    /// Current joint value of a movable hand joint, rad or m.
+    pub fn joint_position(&self, j: JointId) -> f32 {
+        self.hand.joint[j.0]
+            .and_then(|h| self.pw.multibody_joints.get(h))
+            .and_then(|(mb, id)| mb.link(id).map(|l| l.joint().coords()[axis_index(&l.joint().data)]))
+            .unwrap_or(0.0)
+    }
+
+    /// Current joint velocity of a movable hand joint, rad/s or m/s.
+    pub fn joint_velocity(&self, j: JointId) -> f32 {
+        self.hand.joint[j.0]
+            .and_then(|h| self.pw.multibody_joints.get(h))
+            .and_then(|(mb, id)| mb.link(id).map(|l| mb.joint_velocity(l)[0]))
+            .unwrap_or(0.0)
+    }
+
+    /// World pose of a hand link.
+    pub fn link_pose(&self, l: LinkId) -> Pose {
+        let b = &self.pw.bodies[self.hand.link_body[l.0]];
+        *b.position() * self.hand.body_t_link[l.0]
+    }
+
+    /// World pose of the object.
+    pub fn object_pose(&self) -> Pose {
+        *self.pw.bodies[self.object].position()
+    }
+
+    /// Edits the multibody joint data of a hand joint (motor, limits).
+    pub fn with_joint<R>(&mut self, j: JointId, f: impl FnOnce(&mut GenericJoint) -> R) -> Option<R> {
+        let h = self.hand.joint[j.0]?;
+        let (mb, id) = self.pw.multibody_joints.get_mut(h)?;
+        let link = mb.link_mut(id)?;
+        Some(f(&mut link.joint.data))
+    }
+
+    /// Removes the mimic coupling that drives `follower` (a clutch breaking away).
+    pub fn release_coupling(&mut self, follower: JointId) -> bool {
+        let Some(h) = self.hand.joint[follower.0] else { return false };
+        let Some((mb, id)) = self.pw.multibody_joints.get_mut(h) else { return false };
+        let before = mb.couplings().len();
+        mb.retain_dof_couplings(|c| c.link2 != id);
+        mb.couplings().len() != before
+    }
+
+    /// Number of active DoF couplings on the hand.
+    pub fn coupling_count(&self) -> usize {
+        self.hand
+            .joint
+            .iter()
+            .flatten()
+            .next()
+            .and_then(|h| self.pw.multibody_joints.get(*h))
+            .map(|(mb, _)| mb.couplings().len())
+            .unwrap_or(0)
+    }
+
+    /// Moves the wrist kinematically towards `world_t_base` over the next step.
+    pub fn drive_wrist(&mut self, world_t_base: Pose) {
+        let target = world_t_base * self.hand.wrist_t_base.inverse();
+        if let Some(b) = self.pw.bodies.get_mut(self.hand.wrist) {
+            b.set_next_kinematic_position(target);
+        }
+    }
+
+    /// Current world pose of the hand base as commanded through the wrist.
+    pub fn wrist_pose(&self) -> Pose {
+        *self.pw.bodies[self.hand.wrist].position() * self.hand.wrist_t_base
+    }
+
+    /// True when any body has a non-finite pose (a physics blow-up).
+    pub fn has_non_finite(&self) -> bool {
+        self.pw.bodies.iter().any(|(_, b)| !b.position().is_finite() || !b.linvel().is_finite())
+    }
+}
+
+fn axis_index(j: &GenericJoint) -> usize {
+    // Revolute joints are free about AngX (spatial index 3), prismatic along LinX (0).
+    if j.locked_axes.contains(JointAxesMask::ANG_X) {
+        0
+    } else {
+        3
+    }
+}
+
+fn joint_axis(kind: JointKind) -> JointAxis {
+    if kind == JointKind::Prismatic {
+        JointAxis::LinX
+    } else {
+        JointAxis::AngX
+    }
+}
+
+fn build_hand(pw: &mut PhysicsWorld, hand: &HandModel, world_t_base: Pose, q_open: &[f32], params: &SimParams) -> Result<HandRig> {
+    let tree = &hand.tree;
+    let n = tree.links.len();
+    // Which body each link rides on, and its pose in that body's frame.
+    let mut body_link = vec![tree.root; n];
+    let mut body_t_link = vec![Pose::IDENTITY; n];
+    for j in &tree.joints {
+        if j.kind == JointKind::Fixed {
+            body_link[j.child.0] = body_link[j.parent.0];
+            body_t_link[j.child.0] = body_t_link[j.parent.0] * j.origin;
+        } else {
+            body_link[j.child.0] = j.child;
+        }
+    }
+    // Bodies are created at the q = 0 pose (multibody insertion rebuilds them from there).
+    let zero = vec![0.0; tree.joints.len()];
+    let world_t_link0 = tree.forward_kinematics(&zero, world_t_base);
+    let wrist = pw.insert_body(RigidBodyBuilder::kinematic_position_based().pose(world_t_base));
+    let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
+    let groups = InteractionGroups::new(HAND_GROUP, OBJECT_GROUP | FIXTURE_GROUP, InteractionTestMode::And);
+    for l in 0..n {
+        if body_link[l].0 != l {
+            continue;
+        }
+        let members: Vec<(LinkId, Pose)> = (0..n).filter(|&k| body_link[k].0 == l).map(|k| (LinkId(k), body_t_link[k])).collect();
+        let mp = body_mass_properties(tree, &members);
+        let b = pw.insert_body(
+            RigidBodyBuilder::dynamic().pose(world_t_link0[l]).additional_mass_properties(mp).ccd_enabled(false),
+        );
+        for &(k, btl) in &members {
+            for s in &tree.link_ref(k).collisions {
+                pw.insert_collider(collider_for(s, btl, ColliderTag::Hand(k), groups, params.hand_friction), Some(b));
+            }
+        }
+        handles[l] = Some(b);
+    }
+    let link_body: Vec<RigidBodyHandle> = (0..n).map(|l| handles[body_link[l].0].expect("every body link has a body")).collect();
+    let root = link_body[tree.root.0];
+    pw.insert_impulse_joint(wrist, root, FixedJointBuilder::new().build());
+
+    let mut joint_h = vec![None; tree.joints.len()];
+    for (ji, j) in tree.joints.iter().enumerate() {
+        if j.kind == JointKind::Fixed {
+            continue;
+        }
+        let parent_body = link_body[j.parent.0];
+        let child_body = link_body[j.child.0];
+        let align = Pose::from_rotation(rotation_arc(Vec3::X, j.axis));
+        let frame1 = body_t_link[j.parent.0] * j.origin * align;
+        let mask = if j.kind == JointKind::Prismatic { JointAxesMask::LOCKED_PRISMATIC_AXES } else { JointAxesMask::LOCKED_REVOLUTE_AXES };
+        let lim = j.limit.expect("movable joints have limits");
+        let ax = joint_axis(j.kind);
+        let mut gj = GenericJointBuilder::new(mask).local_frame1(frame1).local_frame2(align).contacts_enabled(false).build();
+        gj.set_limits(ax, [lim.lower, lim.upper]);
+        gj.set_motor_model(ax, MotorModel::ForceBased);
+        let h = pw
+            .multibody_joints
+            .insert(parent_body, child_body, gj, true)
+            .ok_or_else(|| Error::Sim(format!("{}: joint '{}': rapier refused the multibody joint", tree.path.display(), j.name)))?;
+        joint_h[ji] = Some(h);
+    }
+    // Couplings, motors and the open configuration.
+    for (ji, j) in tree.joints.iter().enumerate() {
+        let Some(h) = joint_h[ji] else { continue };
+        let ax = joint_axis(j.kind);
+        let lim = j.limit.expect("movable joints have limits");
+        if let Some(m) = j.mimic {
+            let lh = joint_h[m.leader.0].expect("mimic leaders are movable");
+            let (_, leader_id) = pw.multibody_joints.get(lh).expect("inserted");
+            let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
+            mb.add_dof_coupling(MultibodyDofCoupling {
+                link1: leader_id,
+                dof1: 0,
+                axis1: if ax == JointAxis::LinX { 0 } else { 3 },
+                link2: id,
+                dof2: 0,
+                axis2: if ax == JointAxis::LinX { 0 } else { 3 },
+                coeff: m.multiplier,
+                offset: m.offset,
+            });
+        } else {
+            let g = hand.gains[ji];
+            let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
+            let link = mb.link_mut(id).expect("link exists");
+            link.joint.data.set_motor(ax, q_open[ji], 0.0, g.hold_stiffness, g.hold_damping);
+            link.joint.data.set_motor_max_force(ax, lim.effort.max(1e-3));
+        }
+        let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
+        let link = mb.link_mut(id).expect("link exists");
+        link.joint.apply_displacement(&[q_open[ji]]);
+    }
+    if let Some(h) = joint_h.iter().flatten().next() {
+        let (mb, _) = pw.multibody_joints.get_mut(*h).expect("inserted");
+        mb.forward_kinematics(&pw.bodies, true);
+        mb.update_rigid_bodies(&mut pw.bodies, true);
+    }
+    Ok(HandRig { wrist, root, link_body, body_t_link, joint: joint_h, wrist_t_base: Pose::IDENTITY })
+}

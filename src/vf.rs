@@ -1,0 +1,1 @@
+//! Virtual-finger evaluation (SPEC §4). Pure functions; no Rapier types.
