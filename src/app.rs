@@ -28,7 +28,10 @@ pub fn validate_path(path: &Path) -> Result<Validated> {
         return Ok(Validated::Hand(Box::new(HandModel::load(path)?)));
     }
     if !path.exists() {
-        return Err(Error::Io { path: path.to_path_buf(), err: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file") });
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            err: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+        });
     }
     let dir = path.parent().unwrap_or(Path::new("."));
     if dir.join("hand.json").is_file() {
@@ -85,8 +88,12 @@ fn describe(v: &Validated) -> String {
 fn json_of(v: &Validated) -> serde_json::Value {
     match v {
         Validated::Hand(h) => serde_json::to_value(HandReport::new(h)).unwrap_or_default(),
-        Validated::Object(o) => serde_json::json!({ "object": o.name, "mass_kg": o.mass, "shapes": o.shapes.len(), "props": o.props }),
-        Validated::Scene(s) => serde_json::json!({ "scene": s.name, "grasp": s.grasp.id(), "object": s.object.name }),
+        Validated::Object(o) => {
+            serde_json::json!({ "object": o.name, "mass_kg": o.mass, "shapes": o.shapes.len(), "props": o.props })
+        }
+        Validated::Scene(s) => {
+            serde_json::json!({ "scene": s.name, "grasp": s.grasp.id(), "object": s.object.name })
+        }
     }
 }
 
@@ -107,7 +114,12 @@ fn table_for(object: &Path, table: Option<&PathBuf>) -> Result<Vec<(ObjectModel,
 
 fn files_in(dir: &Path, ext: &str) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.extension().and_then(|e| e.to_str()) == Some(ext)).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.extension().and_then(|e| e.to_str()) == Some(ext))
+                .collect()
+        })
         .unwrap_or_default();
     v.sort();
     v
@@ -115,7 +127,12 @@ fn files_in(dir: &Path, ext: &str) -> Vec<PathBuf> {
 
 fn hand_dirs(hands_dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(hands_dir)
-        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.join("hand.json").is_file()).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.join("hand.json").is_file())
+                .collect()
+        })
         .unwrap_or_default();
     v.sort();
     v
@@ -138,28 +155,61 @@ pub fn run(cli: Cli) -> Result<i32> {
             }
             Ok(if failed > 0 { 2 } else { 0 })
         }
-        Command::Close { hand, preshape, object, table, placement, gap_mm, json } => {
+        Command::Close {
+            hand,
+            preshape,
+            object,
+            table,
+            placement,
+            gap_mm,
+            json,
+        } => {
             let hand = HandModel::load(&resolve_hand_dir(&cli.hands_dir, hand)?)?;
             let obj = ObjectModel::load(object)?;
             let fixtures = table_for(object, table.as_ref())?;
             if !gap_mm.is_finite() {
-                return Err(Error::Usage(format!("--gap-mm must be a finite number, got {gap_mm}")));
+                return Err(Error::Usage(format!(
+                    "--gap-mm must be a finite number, got {gap_mm}"
+                )));
             }
-            let r = run_close(&hand, preshape, &obj, &fixtures, *placement, gap_mm / 1e3, &SimParams::default())?;
+            let r = run_close(
+                &hand,
+                preshape,
+                &obj,
+                &fixtures,
+                *placement,
+                gap_mm / 1e3,
+                &SimParams::default(),
+            )?;
             if *json {
-                println!("{}", serde_json::to_string_pretty(&r).map_err(|e| Error::Sim(e.to_string()))?);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&r).map_err(|e| Error::Sim(e.to_string()))?
+                );
             } else {
                 print!("{r}");
             }
-            Ok(if r.contacts.is_empty() || r.max_self_contacts > 0 { 1 } else { 0 })
+            Ok(if r.contacts.is_empty() || r.max_self_contacts > 0 {
+                1
+            } else {
+                0
+            })
         }
-        Command::Demo { objects_dir, scenes_dir } => {
+        Command::Demo {
+            objects_dir,
+            scenes_dir,
+        } => {
             let mut failed = 0;
             let mut paths: Vec<PathBuf> = hand_dirs(&cli.hands_dir);
             paths.extend(files_in(objects_dir, "urdf"));
             paths.extend(files_in(scenes_dir, "json"));
             if paths.is_empty() {
-                return Err(Error::Usage(format!("nothing to validate in {}, {}, {}", cli.hands_dir.display(), objects_dir.display(), scenes_dir.display())));
+                return Err(Error::Usage(format!(
+                    "nothing to validate in {}, {}, {}",
+                    cli.hands_dir.display(),
+                    objects_dir.display(),
+                    scenes_dir.display()
+                )));
             }
             for p in &paths {
                 match validate_path(p) {
@@ -171,7 +221,11 @@ pub fn run(cli: Cli) -> Result<i32> {
                 }
             }
             let cyl = objects_dir.join("large_cylinder.urdf");
-            let demos = [("barrett", "wrap"), ("karlsruhe", "power"), ("human", "large_diameter")];
+            let demos = [
+                ("barrett", "wrap"),
+                ("karlsruhe", "power"),
+                ("human", "large_diameter"),
+            ];
             for (h, p) in demos {
                 let dir = cli.hands_dir.join(h);
                 if !dir.is_dir() || !cyl.is_file() {
@@ -179,7 +233,15 @@ pub fn run(cli: Cli) -> Result<i32> {
                 }
                 let hand = HandModel::load(&dir)?;
                 let obj = ObjectModel::load(&cyl)?;
-                let r = run_close(&hand, p, &obj, &table_for(&cyl, None)?, Placement::Side, 0.002, &SimParams::default())?;
+                let r = run_close(
+                    &hand,
+                    p,
+                    &obj,
+                    &table_for(&cyl, None)?,
+                    Placement::Side,
+                    0.002,
+                    &SimParams::default(),
+                )?;
                 print!("{r}");
                 if r.contacts.is_empty() || r.max_self_contacts > 0 {
                     failed += 1;
@@ -191,7 +253,11 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::List { scenes_dir } => {
             for d in hand_dirs(&cli.hands_dir) {
                 match HandModel::load(&d) {
-                    Ok(h) => println!("hand {:<10} preshapes: {}", h.name, h.preshapes.keys().cloned().collect::<Vec<_>>().join(", ")),
+                    Ok(h) => println!(
+                        "hand {:<10} preshapes: {}",
+                        h.name,
+                        h.preshapes.keys().cloned().collect::<Vec<_>>().join(", ")
+                    ),
                     Err(e) => println!("hand {} (error: {e})", d.display()),
                 }
             }

@@ -46,17 +46,27 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     /// Shorthand for [`Error::Invalid`].
     pub fn invalid(path: &Path, element: impl Into<String>, reason: impl Into<String>) -> Self {
-        Error::Invalid { path: path.to_path_buf(), element: element.into(), reason: reason.into() }
+        Error::Invalid {
+            path: path.to_path_buf(),
+            element: element.into(),
+            reason: reason.into(),
+        }
     }
     /// Shorthand for [`Error::Parse`].
     pub fn parse(path: &Path, reason: impl std::fmt::Display) -> Self {
-        Error::Parse { path: path.to_path_buf(), reason: reason.to_string() }
+        Error::Parse {
+            path: path.to_path_buf(),
+            reason: reason.to_string(),
+        }
     }
 }
 
 /// Reads a whole file, attaching its path to any I/O error.
 pub fn read_to_string(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|err| Error::Io { path: path.to_path_buf(), err })
+    std::fs::read_to_string(path).map_err(|err| Error::Io {
+        path: path.to_path_buf(),
+        err,
+    })
 }
 
 /// Parses a JSON file into `T`; unknown fields are rejected by the types' serde attributes.

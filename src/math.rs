@@ -5,7 +5,12 @@ pub use rapier3d::math::{Pose, Rotation as Quat, Vector as Vec3};
 
 /// URDF `xyz`/`rpy` (fixed-axis roll about x, then pitch about y, then yaw about z) to a pose.
 pub fn pose_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
-    let q = Quat::from_euler(glam::EulerRot::ZYX, rpy[2] as f32, rpy[1] as f32, rpy[0] as f32);
+    let q = Quat::from_euler(
+        glam::EulerRot::ZYX,
+        rpy[2] as f32,
+        rpy[1] as f32,
+        rpy[0] as f32,
+    );
     Pose::from_parts(Vec3::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32), q)
 }
 

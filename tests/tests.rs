@@ -1,1 +1,13 @@
+//! One integration-test binary (faster to link than one per file).
 
+mod util;
+// Input errors name the file and element; malformed input never panics.
+mod compile;
+// Forward-kinematics dimensions of the shipped hands against their documented numbers.
+mod dimensions;
+// Physics of closing: free-space preshapes, couplings, Barrett wrap and breakaway.
+mod closing;
+// The binary: exit codes and messages.
+mod cli;
+// Virtual-finger evaluation (SPEC §4) against hand-computed values.
+mod vf;

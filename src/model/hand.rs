@@ -79,7 +79,11 @@ fn d_close_c() -> f32 {
 }
 impl Default for Gains {
     fn default() -> Self {
-        Gains { hold_stiffness: d_hold_k(), hold_damping: d_hold_c(), close_damping: d_close_c() }
+        Gains {
+            hold_stiffness: d_hold_k(),
+            hold_damping: d_hold_c(),
+            close_damping: d_close_c(),
+        }
     }
 }
 
@@ -269,7 +273,11 @@ struct RawMap {
 
 fn check_version(path: &Path, v: u32) -> Result<()> {
     if v != 1 {
-        return Err(Error::invalid(path, "version", format!("unsupported version {v} (this graspmap reads version 1)")));
+        return Err(Error::invalid(
+            path,
+            "version",
+            format!("unsupported version {v} (this graspmap reads version 1)"),
+        ));
     }
     Ok(())
 }
@@ -287,12 +295,23 @@ impl HandModel {
         let raw: RawHand = read_json(&hand_json)?;
         check_version(&hand_json, raw.version)?;
         let tree = urdf::load(&dir.join(&raw.urdf))?;
-        let name = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = dir
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let link = |n: &str, el: &str| {
-            tree.link(n).ok_or_else(|| Error::invalid(&hand_json, el, format!("no link '{n}' in {}", tree.path.display())))
+            tree.link(n).ok_or_else(|| {
+                Error::invalid(
+                    &hand_json,
+                    el,
+                    format!("no link '{n}' in {}", tree.path.display()),
+                )
+            })
         };
         let joint = |n: &str, el: &str, p: &Path| {
-            tree.joint(n).ok_or_else(|| Error::invalid(p, el, format!("no joint '{n}' in {}", tree.path.display())))
+            tree.joint(n).ok_or_else(|| {
+                Error::invalid(p, el, format!("no joint '{n}' in {}", tree.path.display()))
+            })
         };
         let palm = link(&raw.palm_link, "palm_link")?;
         // Real fingers.
@@ -301,7 +320,11 @@ impl HandModel {
             let mut a = raw.finger_order.clone();
             a.sort();
             if a != names {
-                return Err(Error::invalid(&hand_json, "finger_order", "must list exactly the keys of 'fingers'"));
+                return Err(Error::invalid(
+                    &hand_json,
+                    "finger_order",
+                    "must list exactly the keys of 'fingers'",
+                ));
             }
             names = raw.finger_order.clone();
         }
@@ -313,12 +336,19 @@ impl HandModel {
             for l in &raw.fingers[n] {
                 let id = link(l, &el)?;
                 if let Some(FingerId(o)) = link_finger[id.0] {
-                    return Err(Error::invalid(&hand_json, el, format!("link '{l}' already belongs to finger '{}'", names[o])));
+                    return Err(Error::invalid(
+                        &hand_json,
+                        el,
+                        format!("link '{l}' already belongs to finger '{}'", names[o]),
+                    ));
                 }
                 link_finger[id.0] = Some(FingerId(fingers.len()));
                 ls.push(id);
             }
-            fingers.push(RealFinger { name: n.clone(), links: ls });
+            fingers.push(RealFinger {
+                name: n.clone(),
+                links: ls,
+            });
         }
         // Pads.
         let mut pads = Vec::new();
@@ -326,23 +356,57 @@ impl HandModel {
             let el = format!("pad '{}'", p.name);
             let l = link(&p.link, &el)?;
             if tree.link_ref(l).collisions.is_empty() {
-                return Err(Error::invalid(&hand_json, el, format!("pad link '{}' has no collision shape", p.link)));
+                return Err(Error::invalid(
+                    &hand_json,
+                    el,
+                    format!("pad link '{}' has no collision shape", p.link),
+                ));
             }
             if link_finger[l.0].is_none() {
-                return Err(Error::invalid(&hand_json, el, format!("pad link '{}' belongs to no finger", p.link)));
+                return Err(Error::invalid(
+                    &hand_json,
+                    el,
+                    format!("pad link '{}' belongs to no finger", p.link),
+                ));
             }
-            let cells: Vec<[f32; 2]> = p.rows.iter().flat_map(|r| r.x.iter().map(move |&x| [x, r.y])).collect();
-            if cells.is_empty() || cells.iter().flatten().any(|v| !v.is_finite()) || !(p.cell_size[0] > 0.0 && p.cell_size[1] > 0.0) {
-                return Err(Error::invalid(&hand_json, el, "needs at least one cell, finite coordinates and a positive cell_size"));
+            let cells: Vec<[f32; 2]> = p
+                .rows
+                .iter()
+                .flat_map(|r| r.x.iter().map(move |&x| [x, r.y]))
+                .collect();
+            if cells.is_empty()
+                || cells.iter().flatten().any(|v| !v.is_finite())
+                || !(p.cell_size[0] > 0.0 && p.cell_size[1] > 0.0)
+            {
+                return Err(Error::invalid(
+                    &hand_json,
+                    el,
+                    "needs at least one cell, finite coordinates and a positive cell_size",
+                ));
             }
-            pads.push(Pad { name: p.name.clone(), link: l, cells, cell_half: [p.cell_size[0] / 2.0, p.cell_size[1] / 2.0] });
+            pads.push(Pad {
+                name: p.name.clone(),
+                link: l,
+                cells,
+                cell_half: [p.cell_size[0] / 2.0, p.cell_size[1] / 2.0],
+            });
         }
         let palm_pad = pads
             .iter()
             .position(|p| p.name == raw.palm_pad)
-            .ok_or_else(|| Error::invalid(&hand_json, "palm_pad", format!("no pad named '{}'", raw.palm_pad)))?;
+            .ok_or_else(|| {
+                Error::invalid(
+                    &hand_json,
+                    "palm_pad",
+                    format!("no pad named '{}'", raw.palm_pad),
+                )
+            })?;
         if !(raw.tactile_threshold_n.is_finite() && raw.tactile_threshold_n >= 0.0) {
-            return Err(Error::invalid(&hand_json, "tactile_threshold_n", "must be a finite number >= 0"));
+            return Err(Error::invalid(
+                &hand_json,
+                "tactile_threshold_n",
+                "must be a finite number >= 0",
+            ));
         }
         // Gains.
         let mut gains = vec![raw.gains; tree.joints.len()];
@@ -358,12 +422,27 @@ impl HandModel {
             let follower = joint(&c.follower, &el, &hand_json)?;
             match tree.joint_ref(follower).mimic {
                 Some(m) if m.leader == leader => {}
-                _ => return Err(Error::invalid(&hand_json, el, "the follower must be a <mimic> of the leader in the URDF")),
+                _ => {
+                    return Err(Error::invalid(
+                        &hand_json,
+                        el,
+                        "the follower must be a <mimic> of the leader in the URDF",
+                    ))
+                }
             }
             if !(c.follower_torque_nm > 0.0 && c.follower_velocity_rad_s > 0.0) {
-                return Err(Error::invalid(&hand_json, el, "follower torque and velocity must be > 0"));
+                return Err(Error::invalid(
+                    &hand_json,
+                    el,
+                    "follower torque and velocity must be > 0",
+                ));
             }
-            clutches.push(Clutch { leader, follower, follower_torque: c.follower_torque_nm, follower_velocity: c.follower_velocity_rad_s });
+            clutches.push(Clutch {
+                leader,
+                follower,
+                follower_torque: c.follower_torque_nm,
+                follower_velocity: c.follower_velocity_rad_s,
+            });
         }
         // Preshapes.
         let pre_path = dir.join("preshapes.json");
@@ -376,6 +455,7 @@ impl HandModel {
             for (jn, &v) in &p.open {
                 let j = joint(jn, &el(&format!("open '{jn}'")), &pre_path)?;
                 check_actuated_value(&tree, j, v, &pre_path, &el(&format!("open '{jn}'")))?;
+                check_followers(&tree, j, v, &pre_path, &el(&format!("open '{jn}'")))?;
                 open.push((j, v));
             }
             for j in tree.actuated() {
@@ -390,18 +470,43 @@ impl HandModel {
                 let e = el(&format!("close '{}'", c.joint));
                 let j = joint(&c.joint, &e, &pre_path)?;
                 check_actuated_value(&tree, j, c.target, &pre_path, &e)?;
-                let lim = tree.joint_ref(j).limit.expect("actuated joints have limits");
+                let lim = tree
+                    .joint_ref(j)
+                    .limit
+                    .expect("actuated joints have limits");
                 let velocity = c.velocity.unwrap_or(lim.velocity);
                 let stall_torque = c.stall_torque_nm.unwrap_or(lim.effort);
-                if !(velocity.is_finite() && velocity > 0.0 && stall_torque.is_finite() && stall_torque > 0.0) {
+                if !(velocity.is_finite()
+                    && velocity > 0.0
+                    && stall_torque.is_finite()
+                    && stall_torque > 0.0)
+                {
                     return Err(Error::invalid(&pre_path, e, "velocity and stall torque must be > 0 (set them here or as the URDF limit's velocity/effort)"));
                 }
-                close.push(CloseCommand { joint: j, target: c.target, velocity, stall_torque });
+                check_followers(&tree, j, c.target, &pre_path, &e)?;
+                close.push(CloseCommand {
+                    joint: j,
+                    target: c.target,
+                    velocity,
+                    stall_torque,
+                });
             }
             if close.is_empty() {
-                return Err(Error::invalid(&pre_path, el("close"), "closing synergy is empty"));
+                return Err(Error::invalid(
+                    &pre_path,
+                    el("close"),
+                    "closing synergy is empty",
+                ));
             }
-            preshapes.insert(pn.clone(), Preshape { name: pn.clone(), description: p.description.clone(), open, close });
+            preshapes.insert(
+                pn.clone(),
+                Preshape {
+                    name: pn.clone(),
+                    description: p.description.clone(),
+                    open,
+                    close,
+                },
+            );
         }
         // Mapping.
         let map_path = dir.join("mapping.json");
@@ -410,14 +515,31 @@ impl HandModel {
         let mut mapping = BTreeMap::new();
         for (g, m) in &rm.grasps {
             let el = format!("grasp '{g}'");
-            let gt = GraspType::parse(g).ok_or_else(|| Error::invalid(&map_path, &el, "unknown grasp (known: 1, 2, 4, 9, 10, 12)"))?;
+            let gt = GraspType::parse(g).ok_or_else(|| {
+                Error::invalid(&map_path, &el, "unknown grasp (known: 1, 2, 4, 9, 10, 12)")
+            })?;
             if !preshapes.contains_key(&m.preshape) {
-                return Err(Error::invalid(&map_path, el, format!("unknown preshape '{}' (see preshapes.json)", m.preshape)));
+                return Err(Error::invalid(
+                    &map_path,
+                    el,
+                    format!("unknown preshape '{}' (see preshapes.json)", m.preshape),
+                ));
             }
             if !(m.standoff_m.is_finite() && m.standoff_m >= 0.0) {
-                return Err(Error::invalid(&map_path, el, "standoff_m must be finite and >= 0"));
+                return Err(Error::invalid(
+                    &map_path,
+                    el,
+                    "standoff_m must be finite and >= 0",
+                ));
             }
-            mapping.insert(gt, MappingEntry { preshape: m.preshape.clone(), volar: m.volar, standoff_m: m.standoff_m });
+            mapping.insert(
+                gt,
+                MappingEntry {
+                    preshape: m.preshape.clone(),
+                    volar: m.volar,
+                    standoff_m: m.standoff_m,
+                },
+            );
         }
         Ok(HandModel {
             name,
@@ -443,7 +565,11 @@ impl HandModel {
             Error::Usage(format!(
                 "hand '{}' has no preshape '{name}' (known: {})",
                 self.name,
-                self.preshapes.keys().cloned().collect::<Vec<_>>().join(", ")
+                self.preshapes
+                    .keys()
+                    .cloned()
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ))
         })
     }
@@ -474,14 +600,61 @@ impl HandModel {
     }
 }
 
-fn check_actuated_value(tree: &KinematicTree, j: JointId, v: f32, path: &Path, el: &str) -> Result<()> {
+/// A leader value must keep every mimic follower inside its limits, or the joint can never
+/// get there (e.g. SVH middle DIP = 1.0454 × distal, DIP limit 1.334 → distal ≤ 1.276).
+fn check_followers(
+    tree: &KinematicTree,
+    leader: JointId,
+    v: f32,
+    path: &Path,
+    el: &str,
+) -> Result<()> {
+    for f in &tree.joints {
+        if let (Some(m), Some(l)) = (f.mimic, f.limit) {
+            let q = m.multiplier * v + m.offset;
+            if m.leader == leader && (q < l.lower - 1e-3 || q > l.upper + 1e-3) {
+                return Err(Error::invalid(
+                    path,
+                    el,
+                    format!(
+                        "value {v} drives mimic joint '{}' to {q:.4}, outside its limits [{}, {}]",
+                        f.name, l.lower, l.upper
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_actuated_value(
+    tree: &KinematicTree,
+    j: JointId,
+    v: f32,
+    path: &Path,
+    el: &str,
+) -> Result<()> {
     let jr = tree.joint_ref(j);
     if !jr.is_actuated() {
-        return Err(Error::invalid(path, el, format!("joint '{}' is not actuated (fixed or a mimic follower)", jr.name)));
+        return Err(Error::invalid(
+            path,
+            el,
+            format!(
+                "joint '{}' is not actuated (fixed or a mimic follower)",
+                jr.name
+            ),
+        ));
     }
     let l = jr.limit.expect("movable joints have limits");
     if !v.is_finite() || v < l.lower - 1e-6 || v > l.upper + 1e-6 {
-        return Err(Error::invalid(path, el, format!("value {v} outside the joint limits [{}, {}]", l.lower, l.upper)));
+        return Err(Error::invalid(
+            path,
+            el,
+            format!(
+                "value {v} outside the joint limits [{}, {}]",
+                l.lower, l.upper
+            ),
+        ));
     }
     Ok(())
 }
@@ -507,5 +680,9 @@ pub fn resolve_hand_dir(hands_dir: &Path, name_or_path: &str) -> Result<PathBuf>
             v
         })
         .unwrap_or_default();
-    Err(Error::Usage(format!("unknown hand '{name_or_path}' (known in {}: {})", hands_dir.display(), known.join(", "))))
+    Err(Error::Usage(format!(
+        "unknown hand '{name_or_path}' (known in {}: {})",
+        hands_dir.display(),
+        known.join(", ")
+    )))
 }

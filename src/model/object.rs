@@ -28,7 +28,12 @@ fn d_mu() -> f32 {
 }
 impl Default for ObjectProps {
     fn default() -> Self {
-        ObjectProps { version: 1, friction: d_mu(), restitution: 0.0, description: String::new() }
+        ObjectProps {
+            version: 1,
+            friction: d_mu(),
+            restitution: 0.0,
+            description: String::new(),
+        }
     }
 }
 
@@ -56,15 +61,35 @@ impl ObjectModel {
     pub fn load(path: &Path) -> Result<ObjectModel> {
         let tree = urdf::load(path)?;
         if let Some(j) = tree.joints.iter().find(|j| j.is_movable()) {
-            return Err(Error::invalid(path, format!("joint '{}'", j.name), "objects must be rigid: only fixed joints are allowed"));
+            return Err(Error::invalid(
+                path,
+                format!("joint '{}'", j.name),
+                "objects must be rigid: only fixed joints are allowed",
+            ));
         }
         let side = path.with_extension("json");
-        let props: ObjectProps = if side.is_file() { read_json(&side)? } else { ObjectProps::default() };
+        let props: ObjectProps = if side.is_file() {
+            read_json(&side)?
+        } else {
+            ObjectProps::default()
+        };
         if props.version != 1 {
-            return Err(Error::invalid(&side, "version", format!("unsupported version {}", props.version)));
+            return Err(Error::invalid(
+                &side,
+                "version",
+                format!("unsupported version {}", props.version),
+            ));
         }
-        if !(props.friction.is_finite() && props.friction >= 0.0 && props.restitution.is_finite() && (0.0..=1.0).contains(&props.restitution)) {
-            return Err(Error::invalid(&side, "friction/restitution", "friction must be >= 0 and restitution in [0, 1]"));
+        if !(props.friction.is_finite()
+            && props.friction >= 0.0
+            && props.restitution.is_finite()
+            && (0.0..=1.0).contains(&props.restitution))
+        {
+            return Err(Error::invalid(
+                &side,
+                "friction/restitution",
+                "friction must be >= 0 and restitution in [0, 1]",
+            ));
         }
         let q = vec![0.0; tree.joints.len()];
         let poses = tree.forward_kinematics(&q, Pose::IDENTITY);
@@ -73,7 +98,10 @@ impl ObjectModel {
         let mut mc = Vec3::ZERO;
         for (i, l) in tree.links.iter().enumerate() {
             for s in &l.collisions {
-                shapes.push(Shape { origin: poses[i] * s.origin, geometry: s.geometry.clone() });
+                shapes.push(Shape {
+                    origin: poses[i] * s.origin,
+                    geometry: s.geometry.clone(),
+                });
             }
             if let Some(ine) = &l.inertial {
                 mass += ine.mass;
@@ -81,11 +109,26 @@ impl ObjectModel {
             }
         }
         if shapes.is_empty() {
-            return Err(Error::invalid(path, format!("robot '{}'", tree.name), "has no collision shapes"));
+            return Err(Error::invalid(
+                path,
+                format!("robot '{}'", tree.name),
+                "has no collision shapes",
+            ));
         }
         let com = if mass > 0.0 { mc / mass } else { Vec3::ZERO };
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        Ok(ObjectModel { name, path: path.to_path_buf(), tree, shapes, mass, com, props })
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        Ok(ObjectModel {
+            name,
+            path: path.to_path_buf(),
+            tree,
+            shapes,
+            mass,
+            com,
+            props,
+        })
     }
 
     /// Axis-aligned bounds of the shapes in the object frame (min, max), m.

@@ -82,13 +82,21 @@ pub fn support(s: &Shape, d: Vec3) -> Vec3 {
         Geometry::Box { size } => {
             let dl = r.inverse() * d;
             let h = size / 2.0;
-            c + r * Vec3::new(h.x * dl.x.signum(), h.y * dl.y.signum(), h.z * dl.z.signum())
+            c + r * Vec3::new(
+                h.x * dl.x.signum(),
+                h.y * dl.y.signum(),
+                h.z * dl.z.signum(),
+            )
         }
         Geometry::Sphere { radius } => c + d * radius,
         Geometry::Cylinder { radius, length } => {
             let a = r * Vec3::Z;
             let side = d - a * d.dot(a);
-            let radial = if side.length() > 1e-9 { side.normalize() * radius } else { Vec3::ZERO };
+            let radial = if side.length() > 1e-9 {
+                side.normalize() * radius
+            } else {
+                Vec3::ZERO
+            };
             c + a * (length / 2.0) * d.dot(a).signum() + radial
         }
     }
@@ -102,7 +110,9 @@ pub fn finger_dims(hand: &HandModel, finger: usize) -> FingerDims {
     let palm = poses[hand.palm.0];
     let f = &hand.fingers[finger];
     let mut js: Vec<usize> = (0..tree.joints.len())
-        .filter(|&j| tree.joints[j].kind != JointKind::Fixed && f.links.contains(&tree.joints[j].child))
+        .filter(|&j| {
+            tree.joints[j].kind != JointKind::Fixed && f.links.contains(&tree.joints[j].child)
+        })
         .collect();
     js.sort();
     let origin = |j: usize| poses[tree.joints[j].child.0].translation;
@@ -116,7 +126,11 @@ pub fn finger_dims(hand: &HandModel, finger: usize) -> FingerDims {
     });
     let tip = js.last().map(|&j| {
         let l = tree.joints[j].child;
-        tree.link_ref(l).collisions.iter().map(|s| support(s, Vec3::Z).dot(Vec3::Z)).fold(0.0f32, f32::max)
+        tree.link_ref(l)
+            .collisions
+            .iter()
+            .map(|s| support(s, Vec3::Z).dot(Vec3::Z))
+            .fold(0.0f32, f32::max)
     });
     FingerDims {
         finger: f.name.clone(),
@@ -141,7 +155,14 @@ impl HandReport {
                 child: t.link_ref(j.child).name.clone(),
                 limits: j.limit.map(|l| [l.lower, l.upper]),
                 effort: j.limit.map(|l| l.effort),
-                mimic: j.mimic.map(|m| format!("{} x {} + {}", t.joint_ref(m.leader).name, m.multiplier, m.offset)),
+                mimic: j.mimic.map(|m| {
+                    format!(
+                        "{} x {} + {}",
+                        t.joint_ref(m.leader).name,
+                        m.multiplier,
+                        m.offset
+                    )
+                }),
                 actuated: j.is_actuated(),
             })
             .collect();
@@ -156,10 +177,27 @@ impl HandReport {
             total_mass_kg: t.total_mass(),
             palm_in_base: (arr(bp.translation), crate::math::rpy_of(bp.rotation)),
             palm_rigid: hand.palm_is_rigid(),
-            fingers: (0..hand.fingers.len()).filter(|&i| hand.fingers[i].name != "palm").map(|i| finger_dims(hand, i)).collect(),
-            pads: hand.pads.iter().map(|p| (p.name.clone(), t.link_ref(p.link).name.clone(), p.cells.len())).collect(),
+            fingers: (0..hand.fingers.len())
+                .filter(|&i| hand.fingers[i].name != "palm")
+                .map(|i| finger_dims(hand, i))
+                .collect(),
+            pads: hand
+                .pads
+                .iter()
+                .map(|p| {
+                    (
+                        p.name.clone(),
+                        t.link_ref(p.link).name.clone(),
+                        p.cells.len(),
+                    )
+                })
+                .collect(),
             preshapes: hand.preshapes.keys().cloned().collect(),
-            mapping: hand.mapping.iter().map(|(g, m)| (g.id(), m.preshape.clone(), m.volar, m.standoff_m)).collect(),
+            mapping: hand
+                .mapping
+                .iter()
+                .map(|(g, m)| (g.id(), m.preshape.clone(), m.volar, m.standoff_m))
+                .collect(),
         }
     }
 }
@@ -167,7 +205,14 @@ impl HandReport {
 impl fmt::Display for HandReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "hand '{}' ({})", self.hand, self.urdf)?;
-        writeln!(f, "  links {}, joints {}, actuated DOF {}, coupled (mimic) {}", self.links, self.joints.len(), self.actuated_dof, self.coupled)?;
+        writeln!(
+            f,
+            "  links {}, joints {}, actuated DOF {}, coupled (mimic) {}",
+            self.links,
+            self.joints.len(),
+            self.actuated_dof,
+            self.coupled
+        )?;
         writeln!(f, "  total mass {:.3} kg", self.total_mass_kg)?;
         let (p, r) = self.palm_in_base;
         writeln!(
@@ -179,24 +224,44 @@ impl fmt::Display for HandReport {
             r[0].to_degrees(),
             r[1].to_degrees(),
             r[2].to_degrees(),
-            if self.palm_rigid { "" } else { "  (NOT rigid with the base!)" }
+            if self.palm_rigid {
+                ""
+            } else {
+                "  (NOT rigid with the base!)"
+            }
         )?;
         writeln!(f, "  joints:")?;
         for j in &self.joints {
             if j.kind == JointKind::Fixed {
                 continue;
             }
-            let lim = j.limits.map(|l| format!("[{:.1}, {:.1}] deg", l[0].to_degrees(), l[1].to_degrees())).unwrap_or_default();
+            let lim = j
+                .limits
+                .map(|l| format!("[{:.1}, {:.1}] deg", l[0].to_degrees(), l[1].to_degrees()))
+                .unwrap_or_default();
             let role = match (&j.mimic, j.actuated) {
                 (Some(m), _) => format!("coupled: {m}"),
                 (None, true) => format!("actuated, stall {:.2} N·m", j.effort.unwrap_or(0.0)),
                 _ => String::new(),
             };
-            writeln!(f, "    {:<18} {:<10} {} -> {}  {}  {}", j.name, format!("{:?}", j.kind).to_lowercase(), j.parent, j.child, lim, role)?;
+            writeln!(
+                f,
+                "    {:<18} {:<10} {} -> {}  {}  {}",
+                j.name,
+                format!("{:?}", j.kind).to_lowercase(),
+                j.parent,
+                j.child,
+                lim,
+                role
+            )?;
         }
         writeln!(f, "  finger dimensions (FK at q = 0):")?;
         for d in &self.fingers {
-            let segs: Vec<String> = d.segments_m.iter().map(|s| format!("{:.1}", s * 1e3)).collect();
+            let segs: Vec<String> = d
+                .segments_m
+                .iter()
+                .map(|s| format!("{:.1}", s * 1e3))
+                .collect();
             writeln!(
                 f,
                 "    {:<7} base offset from palm axis {:.1} mm; joint-to-joint [{}] mm; tip reach {:.1} mm",
@@ -211,7 +276,12 @@ impl fmt::Display for HandReport {
         }
         writeln!(f, "  preshapes: {}", self.preshapes.join(", "))?;
         for (g, p, v, s) in &self.mapping {
-            writeln!(f, "  grasp {g:>2} -> {p} ({}, standoff {:.0} mm)", if *v { "volar" } else { "non-volar" }, s * 1e3)?;
+            writeln!(
+                f,
+                "  grasp {g:>2} -> {p} ({}, standoff {:.0} mm)",
+                if *v { "volar" } else { "non-volar" },
+                s * 1e3
+            )?;
         }
         Ok(())
     }

@@ -121,7 +121,11 @@ fn rotation_of(p: &RawPose, path: &Path, el: &str) -> Result<Quat> {
             let z = v(z_axis);
             let x0 = v(x_axis);
             if !(z.is_finite() && x0.is_finite()) || z.length() < 1e-6 {
-                return Err(Error::invalid(path, el, "x_axis/z_axis must be finite and non-zero"));
+                return Err(Error::invalid(
+                    path,
+                    el,
+                    "x_axis/z_axis must be finite and non-zero",
+                ));
             }
             let z = z.normalize();
             let x = x0 - z * x0.dot(z);
@@ -132,16 +136,29 @@ fn rotation_of(p: &RawPose, path: &Path, el: &str) -> Result<Quat> {
             let y = z.cross(x);
             Quat::from_mat3(&glam::Mat3::from_cols(x, y, z)).normalize()
         }
-        _ => return Err(Error::invalid(path, el, "give either rpy, or both x_axis and z_axis")),
+        _ => {
+            return Err(Error::invalid(
+                path,
+                el,
+                "give either rpy, or both x_axis and z_axis",
+            ))
+        }
     })
 }
 
 fn pose_of(p: &RawPose, path: &Path, el: &str) -> Result<Pose> {
     if p.xyz.iter().any(|v| !v.is_finite()) {
-        return Err(Error::invalid(path, el, format!("xyz {:?} has a non-finite value", p.xyz)));
+        return Err(Error::invalid(
+            path,
+            el,
+            format!("xyz {:?} has a non-finite value", p.xyz),
+        ));
     }
     let r = rotation_of(p, path, el)?;
-    Ok(Pose::from_parts(Vec3::new(p.xyz[0] as f32, p.xyz[1] as f32, p.xyz[2] as f32), r))
+    Ok(Pose::from_parts(
+        Vec3::new(p.xyz[0] as f32, p.xyz[1] as f32, p.xyz[2] as f32),
+        r,
+    ))
 }
 
 impl Scene {
@@ -151,13 +168,27 @@ impl Scene {
         // finiteness checks below still catch 1e999 → inf.
         let raw: RawScene = read_json(path)?;
         if raw.version != 1 {
-            return Err(Error::invalid(path, "version", format!("unsupported version {} (this graspmap reads version 1)", raw.version)));
+            return Err(Error::invalid(
+                path,
+                "version",
+                format!(
+                    "unsupported version {} (this graspmap reads version 1)",
+                    raw.version
+                ),
+            ));
         }
         let grasp = GraspType::try_from(raw.grasp).map_err(|e| Error::invalid(path, "grasp", e))?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let object = ObjectModel::load(&dir.join(&raw.object.urdf))?;
         if object.mass <= 0.0 {
-            return Err(Error::invalid(path, "object", format!("{} has no mass; a grasped object must be dynamic", object.path.display())));
+            return Err(Error::invalid(
+                path,
+                "object",
+                format!(
+                    "{} has no mass; a grasped object must be dynamic",
+                    object.path.display()
+                ),
+            ));
         }
         let world_t_object = pose_of(&raw.object.pose, path, "object.pose")?;
         let mut fixtures = Vec::new();
@@ -167,8 +198,20 @@ impl Scene {
         }
         let object_t_palm = pose_of(&raw.human_palm_in_object, path, "human_palm_in_object")?;
         let c = &raw.camera;
-        if c.position.iter().chain(&c.look_at).chain(&c.up).any(|v| !v.is_finite()) || !(c.fov_deg > 0.0 && c.fov_deg < 180.0) || c.width == 0 || c.height == 0 {
-            return Err(Error::invalid(path, "camera", "needs finite position/look_at/up, 0 < fov_deg < 180 and a non-empty image size"));
+        if c.position
+            .iter()
+            .chain(&c.look_at)
+            .chain(&c.up)
+            .any(|v| !v.is_finite())
+            || !(c.fov_deg > 0.0 && c.fov_deg < 180.0)
+            || c.width == 0
+            || c.height == 0
+        {
+            return Err(Error::invalid(
+                path,
+                "camera",
+                "needs finite position/look_at/up, 0 < fov_deg < 180 and a non-empty image size",
+            ));
         }
         Ok(Scene {
             path: path.to_path_buf(),

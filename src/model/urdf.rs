@@ -179,15 +179,27 @@ impl KinematicTree {
     }
     /// Joints with their own actuator (movable, not mimic).
     pub fn actuated(&self) -> impl Iterator<Item = JointId> + '_ {
-        self.joints.iter().enumerate().filter(|(_, j)| j.is_actuated()).map(|(i, _)| JointId(i))
+        self.joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.is_actuated())
+            .map(|(i, _)| JointId(i))
     }
     /// Mimic followers.
     pub fn coupled(&self) -> impl Iterator<Item = JointId> + '_ {
-        self.joints.iter().enumerate().filter(|(_, j)| j.mimic.is_some()).map(|(i, _)| JointId(i))
+        self.joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.mimic.is_some())
+            .map(|(i, _)| JointId(i))
     }
     /// Sum of link masses, kg.
     pub fn total_mass(&self) -> f32 {
-        self.links.iter().filter_map(|l| l.inertial.as_ref()).map(|i| i.mass).sum()
+        self.links
+            .iter()
+            .filter_map(|l| l.inertial.as_ref())
+            .map(|i| i.mass)
+            .sum()
     }
     /// Full joint vector (one entry per joint, fixed joints 0) from values of the actuated
     /// joints; mimic joints follow their leaders exactly.
@@ -209,7 +221,9 @@ impl KinematicTree {
         poses[self.root.0] = base;
         for (i, j) in self.joints.iter().enumerate() {
             let motion = match j.kind {
-                JointKind::Revolute => Pose::from_rotation(crate::math::Quat::from_axis_angle(j.axis, q[i])),
+                JointKind::Revolute => {
+                    Pose::from_rotation(crate::math::Quat::from_axis_angle(j.axis, q[i]))
+                }
                 JointKind::Prismatic => Pose::from_translation(j.axis * q[i]),
                 JointKind::Fixed => Pose::IDENTITY,
             };
@@ -225,7 +239,11 @@ fn finite3(v: [f64; 3]) -> bool {
 
 fn pose_of(p: &urdf_rs::Pose, path: &Path, element: &str) -> Result<Pose> {
     if !finite3(p.xyz.0) || !finite3(p.rpy.0) {
-        return Err(Error::invalid(path, element, "origin has a non-finite value"));
+        return Err(Error::invalid(
+            path,
+            element,
+            "origin has a non-finite value",
+        ));
     }
     Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
 }
@@ -235,28 +253,44 @@ fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geom
         if v.is_finite() && v > 0.0 {
             Ok(v as f32)
         } else {
-            Err(Error::invalid(path, element, format!("{what} must be a positive number, got {v}")))
+            Err(Error::invalid(
+                path,
+                element,
+                format!("{what} must be a positive number, got {v}"),
+            ))
         }
     };
     Ok(match g {
         urdf_rs::Geometry::Box { size } => Geometry::Box {
-            size: Vec3::new(pos(size.0[0], "box size")?, pos(size.0[1], "box size")?, pos(size.0[2], "box size")?),
+            size: Vec3::new(
+                pos(size.0[0], "box size")?,
+                pos(size.0[1], "box size")?,
+                pos(size.0[2], "box size")?,
+            ),
         },
-        urdf_rs::Geometry::Cylinder { radius, length } => {
-            Geometry::Cylinder { radius: pos(*radius, "cylinder radius")?, length: pos(*length, "cylinder length")? }
-        }
-        urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: pos(*radius, "sphere radius")? },
-        urdf_rs::Geometry::Capsule { .. } => {
-            return Err(Error::invalid(
-                path,
-                element,
-                "<capsule> is not standard URDF (ROS/PyBullet reject it); use a cylinder plus spheres",
-            ))
-        }
+        urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
+            radius: pos(*radius, "cylinder radius")?,
+            length: pos(*length, "cylinder length")?,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere {
+            radius: pos(*radius, "sphere radius")?,
+        },
+        urdf_rs::Geometry::Capsule { .. } => return Err(Error::invalid(
+            path,
+            element,
+            "<capsule> is not standard URDF (ROS/PyBullet reject it); use a cylinder plus spheres",
+        )),
         urdf_rs::Geometry::Mesh { filename, .. } => {
-            let file = path.parent().unwrap_or(Path::new(".")).join(filename.trim_start_matches("file://"));
+            let file = path
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(filename.trim_start_matches("file://"));
             if !file.exists() {
-                return Err(Error::invalid(path, element, format!("mesh file '{}' not found", file.display())));
+                return Err(Error::invalid(
+                    path,
+                    element,
+                    format!("mesh file '{}' not found", file.display()),
+                ));
             }
             return Err(Error::invalid(
                 path,
@@ -275,14 +309,19 @@ pub fn load(path: &Path) -> Result<KinematicTree> {
 
 /// Compiles URDF text; `path` is used for error messages and relative mesh paths.
 pub fn compile_str(text: &str, path: &Path) -> Result<KinematicTree> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| Error::parse(path, format!("not valid URDF: {e}")))?;
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| Error::parse(path, format!("not valid URDF: {e}")))?;
     compile(&robot, path)
 }
 
 /// Compiles a parsed `urdf_rs::Robot`.
 pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
     if robot.links.is_empty() {
-        return Err(Error::invalid(path, format!("robot '{}'", robot.name), "has no links"));
+        return Err(Error::invalid(
+            path,
+            format!("robot '{}'", robot.name),
+            "has no links",
+        ));
     }
     let mut links = Vec::with_capacity(robot.links.len());
     for l in &robot.links {
@@ -294,7 +333,11 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         let ine = &l.inertial.inertia;
         let inertia = [ine.ixx, ine.iyy, ine.izz, ine.ixy, ine.ixz, ine.iyz];
         if !m.is_finite() || m < 0.0 || inertia.iter().any(|v| !v.is_finite()) {
-            return Err(Error::invalid(path, el, format!("mass must be finite and >= 0, got {m}")));
+            return Err(Error::invalid(
+                path,
+                el,
+                format!("mass must be finite and >= 0, got {m}"),
+            ));
         }
         let inertial = if m > 0.0 {
             if ine.ixx < 0.0 || ine.iyy < 0.0 || ine.izz < 0.0 {
@@ -311,19 +354,33 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         let mut collisions = Vec::new();
         for (k, c) in l.collision.iter().enumerate() {
             let cel = format!("link '{}' collision {}", l.name, k);
-            collisions.push(Shape { origin: pose_of(&c.origin, path, &cel)?, geometry: geometry_of(&c.geometry, path, &cel)? });
+            collisions.push(Shape {
+                origin: pose_of(&c.origin, path, &cel)?,
+                geometry: geometry_of(&c.geometry, path, &cel)?,
+            });
         }
         for (k, v) in l.visual.iter().enumerate() {
             let vel = format!("link '{}' visual {}", l.name, k);
             pose_of(&v.origin, path, &vel)?;
             if let urdf_rs::Geometry::Mesh { filename, .. } = &v.geometry {
-                let file = path.parent().unwrap_or(Path::new(".")).join(filename.trim_start_matches("file://"));
+                let file = path
+                    .parent()
+                    .unwrap_or(Path::new("."))
+                    .join(filename.trim_start_matches("file://"));
                 if !filename.starts_with("package://") && !file.exists() {
-                    return Err(Error::invalid(path, vel, format!("mesh file '{}' not found", file.display())));
+                    return Err(Error::invalid(
+                        path,
+                        vel,
+                        format!("mesh file '{}' not found", file.display()),
+                    ));
                 }
             }
         }
-        links.push(Link { name: l.name.clone(), inertial, collisions });
+        links.push(Link {
+            name: l.name.clone(),
+            inertial,
+            collisions,
+        });
     }
     let find_link = |name: &str, el: &str| -> Result<LinkId> {
         links
@@ -336,25 +393,33 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
     let mut raw = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
         let el = format!("joint '{}'", j.name);
-        if raw.iter().any(|(_, x): &(&urdf_rs::Joint, Joint)| x.name == j.name) {
+        if raw
+            .iter()
+            .any(|(_, x): &(&urdf_rs::Joint, Joint)| x.name == j.name)
+        {
             return Err(Error::invalid(path, el, "duplicate joint name"));
         }
-        let kind = match j.joint_type {
-            urdf_rs::JointType::Revolute => JointKind::Revolute,
-            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-            urdf_rs::JointType::Fixed => JointKind::Fixed,
-            ref other => {
-                return Err(Error::invalid(
+        let kind =
+            match j.joint_type {
+                urdf_rs::JointType::Revolute => JointKind::Revolute,
+                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                urdf_rs::JointType::Fixed => JointKind::Fixed,
+                ref other => return Err(Error::invalid(
                     path,
                     el,
-                    format!("joint type {other:?} is not supported (use revolute, prismatic or fixed)"),
-                ))
-            }
-        };
+                    format!(
+                        "joint type {other:?} is not supported (use revolute, prismatic or fixed)"
+                    ),
+                )),
+            };
         let parent = find_link(&j.parent.link, &el)?;
         let child = find_link(&j.child.link, &el)?;
         if parent == child {
-            return Err(Error::invalid(path, el, "parent and child are the same link"));
+            return Err(Error::invalid(
+                path,
+                el,
+                "parent and child are the same link",
+            ));
         }
         let origin = pose_of(&j.origin, path, &el)?;
         let mut axis = Vec3::new(0.0, 0.0, 0.0);
@@ -363,22 +428,55 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
             let a = j.axis.xyz.0;
             let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
             if !finite3(a) || n < 1e-9 {
-                return Err(Error::invalid(path, el, format!("axis {a:?} must be finite and non-zero")));
+                return Err(Error::invalid(
+                    path,
+                    el,
+                    format!("axis {a:?} must be finite and non-zero"),
+                ));
             }
             axis = Vec3::new((a[0] / n) as f32, (a[1] / n) as f32, (a[2] / n) as f32);
             let l = &j.limit;
-            if !(l.lower.is_finite() && l.upper.is_finite() && l.effort.is_finite() && l.velocity.is_finite()) {
+            if !(l.lower.is_finite()
+                && l.upper.is_finite()
+                && l.effort.is_finite()
+                && l.velocity.is_finite())
+            {
                 return Err(Error::invalid(path, el, "limit has a non-finite value"));
             }
             if l.lower > l.upper {
-                return Err(Error::invalid(path, el, format!("lower {} > upper {}", l.lower, l.upper)));
+                return Err(Error::invalid(
+                    path,
+                    el,
+                    format!("lower {} > upper {}", l.lower, l.upper),
+                ));
             }
             if l.effort < 0.0 || l.velocity < 0.0 {
-                return Err(Error::invalid(path, el, "effort and velocity limits must be >= 0"));
+                return Err(Error::invalid(
+                    path,
+                    el,
+                    "effort and velocity limits must be >= 0",
+                ));
             }
-            limit = Some(Limit { lower: l.lower as f32, upper: l.upper as f32, effort: l.effort as f32, velocity: l.velocity as f32 });
+            limit = Some(Limit {
+                lower: l.lower as f32,
+                upper: l.upper as f32,
+                effort: l.effort as f32,
+                velocity: l.velocity as f32,
+            });
         }
-        raw.push((j, Joint { name: j.name.clone(), kind, parent, child, origin, axis, limit, mimic: None }));
+        raw.push((
+            j,
+            Joint {
+                name: j.name.clone(),
+                kind,
+                parent,
+                child,
+                origin,
+                axis,
+                limit,
+                mimic: None,
+            },
+        ));
     }
     // Tree shape: each link has at most one parent joint, exactly one root, no cycles.
     let mut parent_of: Vec<Option<usize>> = vec![None; links.len()];
@@ -387,16 +485,29 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
             return Err(Error::invalid(
                 path,
                 format!("joint '{}'", j.name),
-                format!("link '{}' already has parent joint '{}' (a link may have one parent)", links[j.child.0].name, raw[prev].1.name),
+                format!(
+                    "link '{}' already has parent joint '{}' (a link may have one parent)",
+                    links[j.child.0].name, raw[prev].1.name
+                ),
             ));
         }
         parent_of[j.child.0] = Some(i);
     }
-    let roots: Vec<usize> = (0..links.len()).filter(|&l| parent_of[l].is_none()).collect();
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&l| parent_of[l].is_none())
+        .collect();
     if roots.len() != 1 {
         let names: Vec<&str> = roots.iter().map(|&l| links[l].name.as_str()).collect();
-        let what = if roots.is_empty() { "the joints form a loop (no root link)".to_string() } else { format!("several root links {names:?}; the links must form one tree") };
-        return Err(Error::invalid(path, format!("robot '{}'", robot.name), what));
+        let what = if roots.is_empty() {
+            "the joints form a loop (no root link)".to_string()
+        } else {
+            format!("several root links {names:?}; the links must form one tree")
+        };
+        return Err(Error::invalid(
+            path,
+            format!("robot '{}'", robot.name),
+            what,
+        ));
     }
     let root = LinkId(roots[0]);
     // Topological order by walking from the root; links never reached are in a cycle.
@@ -416,7 +527,11 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         }
     }
     if let Some(l) = (0..links.len()).find(|&l| !seen[l]) {
-        return Err(Error::invalid(path, format!("link '{}'", links[l].name), "is part of a joint loop, not reachable from the root"));
+        return Err(Error::invalid(
+            path,
+            format!("link '{}'", links[l].name),
+            "is part of a joint loop, not reachable from the root",
+        ));
     }
     // Sort so a joint's parent joint precedes it (the DFS pushes in pre-order already).
     let mut new_index = vec![0usize; raw.len()];
@@ -431,9 +546,19 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
             let leader = raw
                 .iter()
                 .position(|(_, x)| x.name == m.joint)
-                .ok_or_else(|| Error::invalid(path, &el, format!("mimic refers to missing joint '{}'", m.joint)))?;
+                .ok_or_else(|| {
+                    Error::invalid(
+                        path,
+                        &el,
+                        format!("mimic refers to missing joint '{}'", m.joint),
+                    )
+                })?;
             if raw[leader].0.mimic.is_some() {
-                return Err(Error::invalid(path, &el, format!("mimics '{}', which is itself a mimic joint", m.joint)));
+                return Err(Error::invalid(
+                    path,
+                    &el,
+                    format!("mimics '{}', which is itself a mimic joint", m.joint),
+                ));
             }
             if raw[leader].1.kind == JointKind::Fixed || j.kind == JointKind::Fixed {
                 return Err(Error::invalid(path, &el, "mimic needs two movable joints"));
@@ -441,9 +566,17 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
             let multiplier = m.multiplier.unwrap_or(1.0);
             let offset = m.offset.unwrap_or(0.0);
             if !multiplier.is_finite() || !offset.is_finite() {
-                return Err(Error::invalid(path, &el, "mimic multiplier/offset must be finite"));
+                return Err(Error::invalid(
+                    path,
+                    &el,
+                    "mimic multiplier/offset must be finite",
+                ));
             }
-            joints[k].mimic = Some(Mimic { leader: JointId(new_index[leader]), multiplier: multiplier as f32, offset: offset as f32 });
+            joints[k].mimic = Some(Mimic {
+                leader: JointId(new_index[leader]),
+                multiplier: multiplier as f32,
+                offset: offset as f32,
+            });
         }
     }
     let mut parent_joint = vec![None; links.len()];
@@ -460,5 +593,12 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
             ));
         }
     }
-    Ok(KinematicTree { name: robot.name.clone(), path: path.to_path_buf(), links, joints, root, parent_joint })
+    Ok(KinematicTree {
+        name: robot.name.clone(),
+        path: path.to_path_buf(),
+        links,
+        joints,
+        root,
+        parent_joint,
+    })
 }

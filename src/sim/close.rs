@@ -73,11 +73,18 @@ struct Drive {
     stalled: bool,
     reached: bool,
     started: f32,
+    /// +1 closing towards larger values, -1 towards smaller (fixed at the start).
+    dir: f32,
 }
 
 /// Reads all joint values of the hand.
 pub fn sample(hand: &HandModel, w: &SimWorld) -> JointSample {
-    JointSample { t: w.t, q: (0..hand.tree.joints.len()).map(|j| w.joint_position(JointId(j))).collect() }
+    JointSample {
+        t: w.t,
+        q: (0..hand.tree.joints.len())
+            .map(|j| w.joint_position(JointId(j)))
+            .collect(),
+    }
 }
 
 fn axis(hand: &HandModel, j: JointId) -> JointAxis {
@@ -93,7 +100,12 @@ pub fn hold_open(hand: &HandModel, w: &mut SimWorld, pre: &Preshape) {
     for &(j, v) in &pre.open {
         let g = hand.gains[j.0];
         let ax = axis(hand, j);
-        let eff = hand.tree.joint_ref(j).limit.map(|l| l.effort).unwrap_or(1.0);
+        let eff = hand
+            .tree
+            .joint_ref(j)
+            .limit
+            .map(|l| l.effort)
+            .unwrap_or(1.0);
         w.with_joint(j, |d| {
             d.set_motor(ax, v, 0.0, g.hold_stiffness, g.hold_damping);
             d.set_motor_max_force(ax, eff.max(1e-3));
@@ -103,12 +115,33 @@ pub fn hold_open(hand: &HandModel, w: &mut SimWorld, pre: &Preshape) {
 
 /// Steps the world while closing; `on_step` sees the world after every step (for traces,
 /// logs and tactile checks). Returns when all drives are done or on timeout.
-pub fn close(hand: &HandModel, w: &mut SimWorld, pre: &Preshape, params: &SimParams, mut on_step: impl FnMut(&SimWorld)) -> CloseOutcome {
+pub fn close(
+    hand: &HandModel,
+    w: &mut SimWorld,
+    pre: &Preshape,
+    params: &SimParams,
+    mut on_step: impl FnMut(&SimWorld),
+) -> CloseOutcome {
     let t0 = w.t;
     let mut drives: Vec<Drive> = pre
         .close
         .iter()
-        .map(|c| Drive { joint: c.joint, target: c.target, velocity: c.velocity, torque: c.stall_torque, anchor: (t0, f32::NAN), done: false, stalled: false, reached: false, started: t0 })
+        .map(|c| Drive {
+            joint: c.joint,
+            target: c.target,
+            velocity: c.velocity,
+            torque: c.stall_torque,
+            anchor: (t0, f32::NAN),
+            done: false,
+            stalled: false,
+            reached: false,
+            started: t0,
+            dir: if c.target >= w.joint_position(c.joint) {
+                1.0
+            } else {
+                -1.0
+            },
+        })
         .collect();
     let mut clutch_broken = vec![false; hand.clutches.len()];
     let mut breakaways = Vec::new();
@@ -117,7 +150,8 @@ pub fn close(hand: &HandModel, w: &mut SimWorld, pre: &Preshape, params: &SimPar
     loop {
         for d in drives.iter_mut().filter(|d| !d.done) {
             let q = w.joint_position(d.joint);
-            let sign = if d.target >= q { 1.0 } else { -1.0 };
+            let _ = q;
+            let sign = d.dir;
             let ax = axis(hand, d.joint);
             let g = hand.gains[d.joint.0];
             let (v, torque) = (sign * d.velocity, d.torque);
@@ -131,10 +165,14 @@ pub fn close(hand: &HandModel, w: &mut SimWorld, pre: &Preshape, params: &SimPar
         let mut newly = Vec::new();
         for (di, d) in drives.iter_mut().enumerate().filter(|(_, d)| !d.done) {
             let q = w.joint_position(d.joint);
-            let reached = (d.target - q).abs() < 2e-3;
+            // Passing the target counts as reaching it (overshoot by a few mrad is normal).
+            let reached = (d.target - q) * d.dir < 2e-3;
             // Stall = less progress than stall_velocity·dwell over a dwell window; robust to the
             // jitter of a finger pressed against an object or a limit.
-            if d.anchor.1.is_nan() || (q - d.anchor.1).abs() > params.stall_velocity * params.stall_dwell_s || w.t - d.started < warmup {
+            if d.anchor.1.is_nan()
+                || (q - d.anchor.1).abs() > params.stall_velocity * params.stall_dwell_s
+                || w.t - d.started < warmup
+            {
                 d.anchor = (w.t, q);
             }
             let stalled = w.t - d.anchor.0 >= params.stall_dwell_s;
@@ -145,7 +183,13 @@ pub fn close(hand: &HandModel, w: &mut SimWorld, pre: &Preshape, params: &SimPar
                 let g = hand.gains[d.joint.0];
                 let (tq, tg) = (d.torque, d.target);
                 w.with_joint(d.joint, |jd| {
-                    jd.set_motor(ax, tg, 0.0, g.hold_stiffness.max(tq * 10.0), g.close_damping);
+                    jd.set_motor(
+                        ax,
+                        tg,
+                        0.0,
+                        g.hold_stiffness.max(tq * 10.0),
+                        g.close_damping,
+                    );
                     jd.set_motor_max_force(ax, tq);
                 });
             } else if stalled {
@@ -181,6 +225,7 @@ pub fn close(hand: &HandModel, w: &mut SimWorld, pre: &Preshape, params: &SimPar
                     stalled: false,
                     reached: false,
                     started: w.t,
+                    dir: 1.0,
                 });
                 breakaways.push(Breakaway {
                     leader: hand.tree.joint_ref(leader).name.clone(),
@@ -203,8 +248,18 @@ pub fn close(hand: &HandModel, w: &mut SimWorld, pre: &Preshape, params: &SimPar
         .iter()
         .map(|d| {
             let q = w.joint_position(d.joint);
-            JointEnd { joint: hand.tree.joint_ref(d.joint).name.clone(), q, stalled: d.stalled, reached_target: d.reached }
+            JointEnd {
+                joint: hand.tree.joint_ref(d.joint).name.clone(),
+                q,
+                stalled: d.stalled,
+                reached_target: d.reached,
+            }
         })
         .collect();
-    CloseOutcome { duration_s: w.t - t0, joints, breakaways, timed_out }
+    CloseOutcome {
+        duration_s: w.t - t0,
+        joints,
+        breakaways,
+        timed_out,
+    }
 }

@@ -28,7 +28,9 @@ pub struct HandContact {
 }
 
 fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
-    w.pw.colliders.get(h).and_then(|c| ColliderTag::decode(c.user_data))
+    w.pw.colliders
+        .get(h)
+        .and_then(|c| ColliderTag::decode(c.user_data))
 }
 
 /// All current hand–object contacts with their forces.
@@ -42,11 +44,19 @@ pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> 
             (Some(ColliderTag::Object), Some(ColliderTag::Hand(l))) => (l, false),
             _ => continue,
         };
-        let hand_col = if hand_is_1 { pair.collider1 } else { pair.collider2 };
+        let hand_col = if hand_is_1 {
+            pair.collider1
+        } else {
+            pair.collider2
+        };
         let cpose = *w.pw.colliders[hand_col].position();
         let pad = hand.pads.iter().position(|p| p.link == link);
         for m in pair.solver_manifolds() {
-            let n = if hand_is_1 { m.data.normal } else { -m.data.normal };
+            let n = if hand_is_1 {
+                m.data.normal
+            } else {
+                -m.data.normal
+            };
             for p in &m.points {
                 if !(p.dist <= 0.0 || p.data.impulse > 0.0) {
                     continue;
@@ -58,7 +68,10 @@ pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> 
                     let lp = w.link_pose(pad.link).inverse_transform_point(wp);
                     pad.cell_at(lp).map(|c| (pad.name.clone(), c))
                 });
-                let finger = hand.finger_of(link).map(|f| hand.fingers[f.0].name.clone()).unwrap_or_else(|| "unassigned".into());
+                let finger = hand
+                    .finger_of(link)
+                    .map(|f| hand.fingers[f.0].name.clone())
+                    .unwrap_or_else(|| "unassigned".into());
                 out.push(HandContact {
                     link: hand.tree.link_ref(link).name.clone(),
                     finger,
@@ -92,8 +105,19 @@ pub fn pad_reading(hand: &HandModel, pad: usize, contacts: &[HandContact]) -> Ve
 pub fn hand_self_contacts(w: &SimWorld) -> usize {
     let mut n = 0;
     for pair in w.pw.narrow_phase.contact_pairs() {
-        if let (Some(ColliderTag::Hand(_)), Some(ColliderTag::Hand(_))) = (tag(w, pair.collider1), tag(w, pair.collider2)) {
-            n += pair.solver_manifolds().iter().map(|m| m.points.iter().filter(|p| p.dist <= 0.0 || p.data.impulse > 0.0).count()).sum::<usize>();
+        if let (Some(ColliderTag::Hand(_)), Some(ColliderTag::Hand(_))) =
+            (tag(w, pair.collider1), tag(w, pair.collider2))
+        {
+            n += pair
+                .solver_manifolds()
+                .iter()
+                .map(|m| {
+                    m.points
+                        .iter()
+                        .filter(|p| p.dist <= 0.0 || p.data.impulse > 0.0)
+                        .count()
+                })
+                .sum::<usize>();
         }
     }
     n
@@ -105,8 +129,14 @@ pub fn hand_fixture_force(w: &SimWorld) -> f32 {
     let mut f = 0.0;
     for pair in w.pw.narrow_phase.contact_pairs() {
         match (tag(w, pair.collider1), tag(w, pair.collider2)) {
-            (Some(ColliderTag::Hand(_)), Some(ColliderTag::Fixture(_))) | (Some(ColliderTag::Fixture(_)), Some(ColliderTag::Hand(_))) => {
-                f += pair.solver_manifolds().iter().flat_map(|m| m.points.iter()).map(|p| p.data.impulse / dt).sum::<f32>();
+            (Some(ColliderTag::Hand(_)), Some(ColliderTag::Fixture(_)))
+            | (Some(ColliderTag::Fixture(_)), Some(ColliderTag::Hand(_))) => {
+                f += pair
+                    .solver_manifolds()
+                    .iter()
+                    .flat_map(|m| m.points.iter())
+                    .map(|p| p.data.impulse / dt)
+                    .sum::<f32>();
             }
             _ => {}
         }

@@ -41,7 +41,12 @@ pub struct CloseResult {
 }
 
 /// World pose of the palm frame for a placement: `gap_m` from the object's bounding box.
-pub fn palm_pose_for(object: &ObjectModel, world_t_object: Pose, placement: Placement, gap_m: f32) -> Pose {
+pub fn palm_pose_for(
+    object: &ObjectModel,
+    world_t_object: Pose,
+    placement: Placement,
+    gap_m: f32,
+) -> Pose {
     let (lo, hi) = object.bounds();
     let c = world_t_object.transform_point((lo + hi) / 2.0);
     let half = (hi - lo) / 2.0;
@@ -70,7 +75,15 @@ pub fn run_close(
     let world_t_palm = palm_pose_for(object, world_t_object, placement, gap_m);
     let world_t_base = world_t_palm * hand.base_t_palm().inverse();
     let q_open = hand.tree.expand(&pre.open);
-    let mut w = SimWorld::build(hand, world_t_base, &q_open, object, world_t_object, fixtures, params)?;
+    let mut w = SimWorld::build(
+        hand,
+        world_t_base,
+        &q_open,
+        object,
+        world_t_object,
+        fixtures,
+        params,
+    )?;
     hold_open(hand, &mut w, pre);
     let mut max_self = 0;
     let settle = (params.settle_s / params.dt).round() as usize;
@@ -89,7 +102,10 @@ pub fn run_close(
         }
     });
     if w.has_non_finite() {
-        return Err(crate::Error::Sim(format!("hand '{}' closing '{preshape}' on '{}' produced a non-finite state", hand.name, object.name)));
+        return Err(crate::Error::Sim(format!(
+            "hand '{}' closing '{preshape}' on '{}' produced a non-finite state",
+            hand.name, object.name
+        )));
     }
     let contacts = hand_object_contacts(hand, &w);
     let moved = (w.object_pose().translation - world_t_object.translation).length();
@@ -107,18 +123,56 @@ pub fn run_close(
 
 impl std::fmt::Display for CloseResult {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "{} '{}' closing on {}: {:.2} s{}", self.hand, self.preshape, self.object, self.outcome.duration_s, if self.outcome.timed_out { " (timed out)" } else { "" })?;
+        writeln!(
+            f,
+            "{} '{}' closing on {}: {:.2} s{}",
+            self.hand,
+            self.preshape,
+            self.object,
+            self.outcome.duration_s,
+            if self.outcome.timed_out {
+                " (timed out)"
+            } else {
+                ""
+            }
+        )?;
         for j in &self.outcome.joints {
-            writeln!(f, "  {:<16} {:>7.1} deg  {}", j.joint, j.q.to_degrees(), if j.stalled { "stalled" } else if j.reached_target { "reached target" } else { "" })?;
+            writeln!(
+                f,
+                "  {:<16} {:>7.1} deg  {}",
+                j.joint,
+                j.q.to_degrees(),
+                if j.stalled {
+                    "stalled"
+                } else if j.reached_target {
+                    "reached target"
+                } else {
+                    ""
+                }
+            )?;
         }
         for b in &self.outcome.breakaways {
-            writeln!(f, "  breakaway {} at t = {:.2} s ({:.1} deg): {} closes on alone", b.leader, b.t, b.leader_q.to_degrees(), b.follower)?;
+            writeln!(
+                f,
+                "  breakaway {} at t = {:.2} s ({:.1} deg): {} closes on alone",
+                b.leader,
+                b.t,
+                b.leader_q.to_degrees(),
+                b.follower
+            )?;
         }
         let mut fingers: Vec<&str> = self.contacts.iter().map(|c| c.finger.as_str()).collect();
         fingers.dedup();
         fingers.sort();
         fingers.dedup();
-        writeln!(f, "  contacts: {} points on fingers [{}]; hand self-contacts: {}; object moved {:.1} mm", self.contacts.len(), fingers.join(", "), self.max_self_contacts, self.object_displacement_m * 1e3)?;
+        writeln!(
+            f,
+            "  contacts: {} points on fingers [{}]; hand self-contacts: {}; object moved {:.1} mm",
+            self.contacts.len(),
+            fingers.join(", "),
+            self.max_self_contacts,
+            self.object_displacement_m * 1e3
+        )?;
         for c in &self.contacts {
             writeln!(
                 f,

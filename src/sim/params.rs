@@ -51,15 +51,27 @@ impl Default for SimParams {
 impl SimParams {
     /// Checks ranges; returns a message naming the bad field.
     pub fn validate(&self) -> Result<(), String> {
-        let pos = |v: f32, n: &str| if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{n} must be > 0, got {v}")) };
+        let pos = |v: f32, n: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{n} must be > 0, got {v}"))
+            }
+        };
         pos(self.dt, "dt")?;
         pos(self.contact_frequency_hz, "contact_frequency_hz")?;
         pos(self.contact_damping_ratio, "contact_damping_ratio")?;
         pos(self.stall_velocity, "stall_velocity")?;
         pos(self.stall_dwell_s, "stall_dwell_s")?;
         pos(self.close_timeout_s, "close_timeout_s")?;
-        if !(self.gravity.is_finite() && self.hand_friction.is_finite() && self.hand_friction >= 0.0 && self.settle_s >= 0.0) {
-            return Err("gravity, hand_friction and settle_s must be finite (friction, settle >= 0)".into());
+        if !(self.gravity.is_finite()
+            && self.hand_friction.is_finite()
+            && self.hand_friction >= 0.0
+            && self.settle_s >= 0.0)
+        {
+            return Err(
+                "gravity, hand_friction and settle_s must be finite (friction, settle >= 0)".into(),
+            );
         }
         if self.solver_iterations == 0 || self.dt > 0.02 {
             return Err("solver_iterations must be >= 1 and dt <= 0.02 s".into());

@@ -85,7 +85,10 @@ pub struct SimWorld {
 
 fn shape_of(g: &Geometry) -> (SharedShape, Pose) {
     match *g {
-        Geometry::Box { size } => (SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0), Pose::IDENTITY),
+        Geometry::Box { size } => (
+            SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+            Pose::IDENTITY,
+        ),
         // URDF cylinders run along z, Rapier's along y.
         Geometry::Cylinder { radius, length } => (
             SharedShape::cylinder(length / 2.0, radius),
@@ -104,7 +107,13 @@ pub fn volume(g: &Geometry) -> f32 {
     }
 }
 
-fn collider_for(s: &Shape, body_t_link: Pose, tag: ColliderTag, groups: InteractionGroups, friction: f32) -> ColliderBuilder {
+fn collider_for(
+    s: &Shape,
+    body_t_link: Pose,
+    tag: ColliderTag,
+    groups: InteractionGroups,
+    friction: f32,
+) -> ColliderBuilder {
     let (shape, fix) = shape_of(&s.geometry);
     ColliderBuilder::new(shape)
         .position(body_t_link * s.origin * fix)
@@ -117,7 +126,11 @@ fn collider_for(s: &Shape, body_t_link: Pose, tag: ColliderTag, groups: Interact
 
 fn inertia_matrix(i: [f32; 6]) -> glam::Mat3 {
     let [xx, yy, zz, xy, xz, yz] = i;
-    glam::Mat3::from_cols(Vec3::new(xx, xy, xz), Vec3::new(xy, yy, yz), Vec3::new(xz, yz, zz))
+    glam::Mat3::from_cols(
+        Vec3::new(xx, xy, xz),
+        Vec3::new(xy, yy, yz),
+        Vec3::new(xz, yz, zz),
+    )
 }
 
 /// Body-level mass properties from the URDF inertials of the links merged into a body.
@@ -162,22 +175,48 @@ impl SimWorld {
         for (i, (f, pose)) in fixtures.iter().enumerate() {
             let b = pw.insert_body(RigidBodyBuilder::fixed().pose(*pose));
             for s in &f.shapes {
-                let c = collider_for(s, Pose::IDENTITY, ColliderTag::Fixture(i), InteractionGroups::new(FIXTURE_GROUP, HAND_GROUP | OBJECT_GROUP, InteractionTestMode::And), f.props.friction)
-                    .restitution(f.props.restitution);
+                let c = collider_for(
+                    s,
+                    Pose::IDENTITY,
+                    ColliderTag::Fixture(i),
+                    InteractionGroups::new(
+                        FIXTURE_GROUP,
+                        HAND_GROUP | OBJECT_GROUP,
+                        InteractionTestMode::And,
+                    ),
+                    f.props.friction,
+                )
+                .restitution(f.props.restitution);
                 pw.insert_collider(c, Some(b));
             }
         }
-        let object_body = pw.insert_body(RigidBodyBuilder::dynamic().pose(world_t_object).ccd_enabled(false));
+        let object_body = pw.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(world_t_object)
+                .ccd_enabled(false),
+        );
         let vol: f32 = object.shapes.iter().map(|s| volume(&s.geometry)).sum();
         for s in &object.shapes {
-            let c = collider_for(s, Pose::IDENTITY, ColliderTag::Object, InteractionGroups::new(OBJECT_GROUP, all, InteractionTestMode::And), object.props.friction)
-                .restitution(object.props.restitution)
-                .mass(object.mass * volume(&s.geometry) / vol);
+            let c = collider_for(
+                s,
+                Pose::IDENTITY,
+                ColliderTag::Object,
+                InteractionGroups::new(OBJECT_GROUP, all, InteractionTestMode::And),
+                object.props.friction,
+            )
+            .restitution(object.props.restitution)
+            .mass(object.mass * volume(&s.geometry) / vol);
             pw.insert_collider(c, Some(object_body));
         }
 
         let hand_rig = build_hand(&mut pw, hand, world_t_base, q_open, params)?;
-        Ok(SimWorld { pw, hand: hand_rig, object: object_body, t: 0.0, steps: 0 })
+        Ok(SimWorld {
+            pw,
+            hand: hand_rig,
+            object: object_body,
+            t: 0.0,
+            steps: 0,
+        })
     }
 
     /// One physics step.
@@ -191,7 +230,10 @@ impl SimWorld {
     pub fn joint_position(&self, j: JointId) -> f32 {
         self.hand.joint[j.0]
             .and_then(|h| self.pw.multibody_joints.get(h))
-            .and_then(|(mb, id)| mb.link(id).map(|l| l.joint().coords()[axis_index(&l.joint().data)]))
+            .and_then(|(mb, id)| {
+                mb.link(id)
+                    .map(|l| l.joint().coords()[axis_index(&l.joint().data)])
+            })
             .unwrap_or(0.0)
     }
 
@@ -215,7 +257,11 @@ impl SimWorld {
     }
 
     /// Edits the multibody joint data of a hand joint (motor, limits).
-    pub fn with_joint<R>(&mut self, j: JointId, f: impl FnOnce(&mut GenericJoint) -> R) -> Option<R> {
+    pub fn with_joint<R>(
+        &mut self,
+        j: JointId,
+        f: impl FnOnce(&mut GenericJoint) -> R,
+    ) -> Option<R> {
         let h = self.hand.joint[j.0]?;
         let (mb, id) = self.pw.multibody_joints.get_mut(h)?;
         let link = mb.link_mut(id)?;
@@ -224,8 +270,12 @@ impl SimWorld {
 
     /// Removes the mimic coupling that drives `follower` (a clutch breaking away).
     pub fn release_coupling(&mut self, follower: JointId) -> bool {
-        let Some(h) = self.hand.joint[follower.0] else { return false };
-        let Some((mb, id)) = self.pw.multibody_joints.get_mut(h) else { return false };
+        let Some(h) = self.hand.joint[follower.0] else {
+            return false;
+        };
+        let Some((mb, id)) = self.pw.multibody_joints.get_mut(h) else {
+            return false;
+        };
         let before = mb.couplings().len();
         mb.retain_dof_couplings(|c| c.link2 != id);
         mb.couplings().len() != before
@@ -258,7 +308,10 @@ impl SimWorld {
 
     /// True when any body has a non-finite pose (a physics blow-up).
     pub fn has_non_finite(&self) -> bool {
-        self.pw.bodies.iter().any(|(_, b)| !b.position().is_finite() || !b.linvel().is_finite())
+        self.pw
+            .bodies
+            .iter()
+            .any(|(_, b)| !b.position().is_finite() || !b.linvel().is_finite())
     }
 }
 
@@ -279,7 +332,13 @@ fn joint_axis(kind: JointKind) -> JointAxis {
     }
 }
 
-fn build_hand(pw: &mut PhysicsWorld, hand: &HandModel, world_t_base: Pose, q_open: &[f32], params: &SimParams) -> Result<HandRig> {
+fn build_hand(
+    pw: &mut PhysicsWorld,
+    hand: &HandModel,
+    world_t_base: Pose,
+    q_open: &[f32],
+    params: &SimParams,
+) -> Result<HandRig> {
     let tree = &hand.tree;
     let n = tree.links.len();
     // Which body each link rides on, and its pose in that body's frame.
@@ -298,24 +357,39 @@ fn build_hand(pw: &mut PhysicsWorld, hand: &HandModel, world_t_base: Pose, q_ope
     let world_t_link0 = tree.forward_kinematics(&zero, world_t_base);
     let wrist = pw.insert_body(RigidBodyBuilder::kinematic_position_based().pose(world_t_base));
     let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
-    let groups = InteractionGroups::new(HAND_GROUP, OBJECT_GROUP | FIXTURE_GROUP, InteractionTestMode::And);
+    let groups = InteractionGroups::new(
+        HAND_GROUP,
+        OBJECT_GROUP | FIXTURE_GROUP,
+        InteractionTestMode::And,
+    );
     for l in 0..n {
         if body_link[l].0 != l {
             continue;
         }
-        let members: Vec<(LinkId, Pose)> = (0..n).filter(|&k| body_link[k].0 == l).map(|k| (LinkId(k), body_t_link[k])).collect();
+        let members: Vec<(LinkId, Pose)> = (0..n)
+            .filter(|&k| body_link[k].0 == l)
+            .map(|k| (LinkId(k), body_t_link[k]))
+            .collect();
         let mp = body_mass_properties(tree, &members);
         let b = pw.insert_body(
-            RigidBodyBuilder::dynamic().pose(world_t_link0[l]).additional_mass_properties(mp).ccd_enabled(false),
+            RigidBodyBuilder::dynamic()
+                .pose(world_t_link0[l])
+                .additional_mass_properties(mp)
+                .ccd_enabled(false),
         );
         for &(k, btl) in &members {
             for s in &tree.link_ref(k).collisions {
-                pw.insert_collider(collider_for(s, btl, ColliderTag::Hand(k), groups, params.hand_friction), Some(b));
+                pw.insert_collider(
+                    collider_for(s, btl, ColliderTag::Hand(k), groups, params.hand_friction),
+                    Some(b),
+                );
             }
         }
         handles[l] = Some(b);
     }
-    let link_body: Vec<RigidBodyHandle> = (0..n).map(|l| handles[body_link[l].0].expect("every body link has a body")).collect();
+    let link_body: Vec<RigidBodyHandle> = (0..n)
+        .map(|l| handles[body_link[l].0].expect("every body link has a body"))
+        .collect();
     let root = link_body[tree.root.0];
     pw.insert_impulse_joint(wrist, root, FixedJointBuilder::new().build());
 
@@ -328,16 +402,30 @@ fn build_hand(pw: &mut PhysicsWorld, hand: &HandModel, world_t_base: Pose, q_ope
         let child_body = link_body[j.child.0];
         let align = Pose::from_rotation(rotation_arc(Vec3::X, j.axis));
         let frame1 = body_t_link[j.parent.0] * j.origin * align;
-        let mask = if j.kind == JointKind::Prismatic { JointAxesMask::LOCKED_PRISMATIC_AXES } else { JointAxesMask::LOCKED_REVOLUTE_AXES };
+        let mask = if j.kind == JointKind::Prismatic {
+            JointAxesMask::LOCKED_PRISMATIC_AXES
+        } else {
+            JointAxesMask::LOCKED_REVOLUTE_AXES
+        };
         let lim = j.limit.expect("movable joints have limits");
         let ax = joint_axis(j.kind);
-        let mut gj = GenericJointBuilder::new(mask).local_frame1(frame1).local_frame2(align).contacts_enabled(false).build();
+        let mut gj = GenericJointBuilder::new(mask)
+            .local_frame1(frame1)
+            .local_frame2(align)
+            .contacts_enabled(false)
+            .build();
         gj.set_limits(ax, [lim.lower, lim.upper]);
         gj.set_motor_model(ax, MotorModel::ForceBased);
         let h = pw
             .multibody_joints
             .insert(parent_body, child_body, gj, true)
-            .ok_or_else(|| Error::Sim(format!("{}: joint '{}': rapier refused the multibody joint", tree.path.display(), j.name)))?;
+            .ok_or_else(|| {
+                Error::Sim(format!(
+                    "{}: joint '{}': rapier refused the multibody joint",
+                    tree.path.display(),
+                    j.name
+                ))
+            })?;
         joint_h[ji] = Some(h);
     }
     // Couplings, motors and the open configuration.
@@ -363,8 +451,12 @@ fn build_hand(pw: &mut PhysicsWorld, hand: &HandModel, world_t_base: Pose, q_ope
             let g = hand.gains[ji];
             let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
             let link = mb.link_mut(id).expect("link exists");
-            link.joint.data.set_motor(ax, q_open[ji], 0.0, g.hold_stiffness, g.hold_damping);
-            link.joint.data.set_motor_max_force(ax, lim.effort.max(1e-3));
+            link.joint
+                .data
+                .set_motor(ax, q_open[ji], 0.0, g.hold_stiffness, g.hold_damping);
+            link.joint
+                .data
+                .set_motor_max_force(ax, lim.effort.max(1e-3));
         }
         let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
         let link = mb.link_mut(id).expect("link exists");
@@ -375,5 +467,12 @@ fn build_hand(pw: &mut PhysicsWorld, hand: &HandModel, world_t_base: Pose, q_ope
         mb.forward_kinematics(&pw.bodies, true);
         mb.update_rigid_bodies(&mut pw.bodies, true);
     }
-    Ok(HandRig { wrist, root, link_body, body_t_link, joint: joint_h, wrist_t_base: Pose::IDENTITY })
+    Ok(HandRig {
+        wrist,
+        root,
+        link_body,
+        body_t_link,
+        joint: joint_h,
+        wrist_t_base: Pose::IDENTITY,
+    })
 }

@@ -1,0 +1,109 @@
+//! The binary: exit codes and messages a user sees.
+use super::util::*;
+use std::process::Command;
+
+fn graspmap(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn validate_barrett_prints_structure() {
+    let (code, out, _) = graspmap(&["validate", "hands/barrett/barrett.urdf"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("actuated DOF 4") && out.contains("joint-to-joint [50.0, 70.0] mm"),
+        "{out}"
+    );
+}
+
+#[test]
+fn validate_missing_file_exits_2_naming_it() {
+    let (code, _, err) = graspmap(&["validate", "nope/missing.urdf"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("nope/missing.urdf"), "{err}");
+}
+
+#[test]
+fn validate_bad_urdf_names_file_and_element() {
+    let d = setup("cli_bad_urdf");
+    let p = write(
+        &d,
+        "bad.urdf",
+        r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    );
+    let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("bad.urdf") && err.contains("joint 'j'"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_hand_lists_the_known_ones() {
+    let (code, _, err) = graspmap(&[
+        "close",
+        "--hand",
+        "shadow",
+        "--preshape",
+        "wrap",
+        "--object",
+        "objects/large_cylinder.urdf",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("unknown hand 'shadow'") && err.contains("barrett"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_preshape_lists_the_known_ones() {
+    let (code, _, err) = graspmap(&[
+        "close",
+        "--hand",
+        "barrett",
+        "--preshape",
+        "hook",
+        "--object",
+        "objects/large_cylinder.urdf",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("no preshape 'hook'") && err.contains("wrap"),
+        "{err}"
+    );
+}
+
+#[test]
+fn close_prints_contacts_per_finger() {
+    let (code, out, err) = graspmap(&[
+        "close",
+        "--hand",
+        "barrett",
+        "--preshape",
+        "wrap",
+        "--object",
+        "objects/large_cylinder.urdf",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("contacts:") && out.contains("f3_prox"),
+        "{out}"
+    );
+}
+
+#[test]
+fn cli_definition_is_consistent() {
+    use clap::CommandFactory;
+    graspmap::cli::Cli::command().debug_assert();
+}

@@ -1,0 +1,237 @@
+//! Closing in Rapier: every preshape reaches its targets in free space with couplings exact;
+//! the Barrett wrap touches the large cylinder with all three fingers, and its TorqueSwitch
+//! breakaway is visible (proximal holds, distal keeps closing); hand links never touch.
+use super::util::*;
+use graspmap::math::{Pose, Vec3};
+use graspmap::model::ObjectModel;
+use graspmap::sim::close::{close, hold_open, sample};
+use graspmap::sim::contacts::hand_self_contacts;
+use graspmap::sim::demo::{run_close, Placement};
+use graspmap::sim::{SimParams, SimWorld};
+
+fn object(name: &str) -> ObjectModel {
+    ObjectModel::load(&repo().join("objects").join(format!("{name}.urdf"))).unwrap()
+}
+
+#[test]
+fn every_preshape_closes_in_free_space_with_exact_couplings() {
+    let params = SimParams::default();
+    for hand_name in ["barrett", "karlsruhe", "human"] {
+        let hand = load_hand(hand_name);
+        for pre in hand.preshapes.values() {
+            // The object is 5 m away: nothing to touch.
+            let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+            let table = vec![(object("table"), far)];
+            let base = Pose::from_translation(Vec3::new(0.0, 0.0, 0.5));
+            let q_open = hand.tree.expand(&pre.open);
+            let mut w = SimWorld::build(
+                &hand,
+                base,
+                &q_open,
+                &object("small_block"),
+                far,
+                &table,
+                &params,
+            )
+            .unwrap();
+            hold_open(&hand, &mut w, pre);
+            let mut worst_coupling: f32 = 0.0;
+            let mut self_contacts = 0;
+            let out = close(&hand, &mut w, pre, &params, |w| {
+                let s = sample(&hand, w);
+                for j in &hand.tree.joints {
+                    if let Some(m) = j.mimic {
+                        let follower = hand.tree.joint(&j.name).unwrap().0;
+                        let err = s.q[follower] - (m.multiplier * s.q[m.leader.0] + m.offset);
+                        worst_coupling = worst_coupling.max(err.abs());
+                    }
+                }
+                self_contacts += hand_self_contacts(w);
+            });
+            let what = format!("{hand_name}/{}", pre.name);
+            assert!(!out.timed_out, "{what}: timed out: {:?}", out.joints);
+            assert!(
+                out.breakaways.is_empty(),
+                "{what}: no breakaway without resistance: {:?} {:?}",
+                out.breakaways,
+                out.joints
+            );
+            for j in &out.joints {
+                assert!(
+                    j.reached_target && !j.stalled,
+                    "{what}: {} ended at {} without reaching its target",
+                    j.joint,
+                    j.q
+                );
+                let lim = hand
+                    .tree
+                    .joint_ref(hand.tree.joint(&j.joint).unwrap())
+                    .limit
+                    .unwrap();
+                assert!(
+                    j.q >= lim.lower - 0.01 && j.q <= lim.upper + 0.01,
+                    "{what}: {} outside limits",
+                    j.joint
+                );
+            }
+            assert!(
+                worst_coupling < 2e-3,
+                "{what}: mimic coupling error {worst_coupling} rad"
+            );
+            assert_eq!(self_contacts, 0, "{what}: hand links touched each other");
+        }
+    }
+}
+
+#[test]
+fn barrett_wrap_touches_large_cylinder_with_all_fingers() {
+    let hand = load_hand("barrett");
+    let r = run_close(
+        &hand,
+        "wrap",
+        &object("large_cylinder"),
+        &[(object("table"), Pose::IDENTITY)],
+        Placement::Side,
+        0.002,
+        &SimParams::default(),
+    )
+    .unwrap();
+    for f in ["f1", "f2", "f3"] {
+        assert!(
+            r.contacts.iter().any(|c| c.finger == f && c.force_n > 0.0),
+            "finger {f} has no contact with force: {r}"
+        );
+    }
+    assert_eq!(r.max_self_contacts, 0);
+    for c in &r.contacts {
+        let n = Vec3::from(c.normal);
+        assert_close(n.length(), 1.0, 1e-3, "unit normal");
+        // Normals point from the hand into the object: towards the can axis (world z) here.
+        let p = Vec3::from(c.point);
+        let radial = Vec3::new(p.x, p.y, 0.0);
+        if c.link != "palm_pad" && radial.length() > 0.02 {
+            assert!(
+                n.dot(-radial.normalize()) > 0.0,
+                "normal {n:?} at {p:?} points out of the can"
+            );
+        }
+    }
+}
+
+#[test]
+fn barrett_breakaway_holds_proximal_and_closes_distal() {
+    let hand = load_hand("barrett");
+    let r = run_close(
+        &hand,
+        "wrap",
+        &object("large_cylinder"),
+        &[(object("table"), Pose::IDENTITY)],
+        Placement::Side,
+        0.002,
+        &SimParams::default(),
+    )
+    .unwrap();
+    assert!(
+        !r.outcome.breakaways.is_empty(),
+        "no breakaway on a blocked wrap: {r}"
+    );
+    let t = &hand.tree;
+    for b in &r.outcome.breakaways {
+        let lead = t.joint(&b.leader).unwrap().0;
+        let fol = t.joint(&b.follower).unwrap().0;
+        let after: Vec<_> = r.trace.iter().filter(|s| s.t > b.t + 0.02).collect();
+        assert!(!after.is_empty());
+        for s in &after {
+            assert!(
+                (s.q[lead] - b.leader_q).abs() < 5e-3,
+                "{}: proximal moved after breakaway ({} -> {})",
+                b.leader,
+                b.leader_q,
+                s.q[lead]
+            );
+        }
+        let last = after.last().unwrap();
+        // Before breakaway distal = proximal/3; after, it exceeds the coupled value.
+        assert!(
+            last.q[fol] > b.leader_q / 3.0 + 0.03,
+            "{}: distal did not keep closing ({} vs coupled {})",
+            b.follower,
+            last.q[fol],
+            b.leader_q / 3.0
+        );
+        let before: Vec<_> = r.trace.iter().filter(|s| s.t < b.t - 0.02).collect();
+        for s in before {
+            assert!(
+                (s.q[fol] - s.q[lead] / 3.0).abs() < 2e-3,
+                "coupling 1/3 violated before breakaway"
+            );
+        }
+    }
+}
+
+#[test]
+fn karlsruhe_and_human_close_on_the_can() {
+    for (h, p) in [("karlsruhe", "power"), ("human", "large_diameter")] {
+        let hand = load_hand(h);
+        let r = run_close(
+            &hand,
+            p,
+            &object("large_cylinder"),
+            &[(object("table"), Pose::IDENTITY)],
+            Placement::Side,
+            0.002,
+            &SimParams::default(),
+        )
+        .unwrap();
+        let mut fingers: Vec<&str> = r.contacts.iter().map(|c| c.finger.as_str()).collect();
+        fingers.sort();
+        fingers.dedup();
+        assert!(fingers.len() >= 3, "{h}: only {fingers:?} touched: {r}");
+        assert!(
+            fingers.contains(&"thumb"),
+            "{h}: the opposed thumb must touch"
+        );
+        assert_eq!(r.max_self_contacts, 0);
+    }
+}
+
+#[test]
+fn same_inputs_give_bit_identical_results() {
+    let hand = load_hand("barrett");
+    let run = || {
+        let r = run_close(
+            &hand,
+            "wrap",
+            &object("large_cylinder"),
+            &[(object("table"), Pose::IDENTITY)],
+            Placement::Side,
+            0.002,
+            &SimParams::default(),
+        )
+        .unwrap();
+        serde_json::to_string(&r).unwrap()
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn sensing_settings_are_applied() {
+    // Contact recycling off (fresh points for sensing), stiff contacts, 240 Hz.
+    let hand = load_hand("barrett");
+    let pre = hand.preshape("wrap").unwrap();
+    let p = SimParams::default();
+    let w = SimWorld::build(
+        &hand,
+        Pose::IDENTITY,
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        Pose::from_translation(Vec3::X),
+        &[],
+        &p,
+    )
+    .unwrap();
+    let ip = &w.pw.integration_parameters;
+    assert!(!ip.contact_recycling);
+    assert_eq!(ip.contact_softness.natural_frequency, 120.0);
+    assert_close(ip.dt, 1.0 / 240.0, 1e-9, "dt");
+}

@@ -1,0 +1,46 @@
+//! Shared helpers: repository paths, temp dirs, tolerance asserts.
+#![allow(dead_code)]
+use std::path::{Path, PathBuf};
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn hand_dir(name: &str) -> PathBuf {
+    repo().join("hands").join(name)
+}
+
+pub fn load_hand(name: &str) -> graspmap::model::HandModel {
+    graspmap::model::HandModel::load(&hand_dir(name)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A fresh, empty directory for one test.
+pub fn setup(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("graspmap-test-{}-{test}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Copies a shipped hand folder into `dir` so a test can break one file.
+pub fn copy_hand(name: &str, dir: &Path) -> PathBuf {
+    let dst = dir.join(name);
+    std::fs::create_dir_all(&dst).unwrap();
+    for e in std::fs::read_dir(hand_dir(name)).unwrap() {
+        let e = e.unwrap();
+        if e.path().is_file() {
+            std::fs::copy(e.path(), dst.join(e.file_name())).unwrap();
+        }
+    }
+    dst
+}
+
+pub fn assert_close(a: f32, b: f32, tol: f32, what: &str) {
+    assert!((a - b).abs() <= tol, "{what}: {a} vs {b} (tol {tol})");
+}
