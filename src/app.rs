@@ -250,6 +250,63 @@ pub fn run(cli: Cli) -> Result<i32> {
             println!("demo: {} files validated, {} failures", paths.len(), failed);
             Ok(if failed > 0 { 1 } else { 0 })
         }
+        Command::Vf {
+            contacts,
+            against,
+            json,
+        } => {
+            let load = |p: &Path| -> Result<crate::vf::VfDecomposition> {
+                let set: crate::vf::ContactSet = crate::error::read_json(p)?;
+                if set.version != 1 {
+                    return Err(Error::invalid(
+                        p,
+                        "version",
+                        format!(
+                            "unsupported version {} (this graspmap reads version 1)",
+                            set.version
+                        ),
+                    ));
+                }
+                crate::vf::decompose(&set).map_err(|e| Error::invalid(p, "fingers", e.to_string()))
+            };
+            let robot = load(contacts)?;
+            let cmp = match against {
+                Some(h) => {
+                    let human = load(h)?;
+                    let c = crate::vf::compare(&robot, &human);
+                    Some((human, c))
+                }
+                None => None,
+            };
+            if *json {
+                let v = match &cmp {
+                    Some((h, c)) => {
+                        serde_json::json!({ "decomposition": robot, "against": h, "comparison": c })
+                    }
+                    None => serde_json::json!({ "decomposition": robot }),
+                };
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&v).map_err(|e| Error::Sim(e.to_string()))?
+                );
+            } else {
+                print!("{}: {robot}", contacts.display());
+                if let Some((h, c)) = &cmp {
+                    print!(
+                        "{}: {h}{c}",
+                        against
+                            .as_ref()
+                            .map(|p| p.display().to_string())
+                            .unwrap_or_default()
+                    );
+                }
+            }
+            Ok(0)
+        }
+        Command::Bench { objects_dir } => {
+            crate::bench::run(&cli.hands_dir, objects_dir)?;
+            Ok(0)
+        }
         Command::List { scenes_dir } => {
             for d in hand_dirs(&cli.hands_dir) {
                 match HandModel::load(&d) {

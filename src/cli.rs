@@ -62,6 +62,24 @@ pub enum Command {
         #[arg(long, default_value = "scenes")]
         scenes_dir: PathBuf,
     },
+    /// Virtual-finger decomposition of a contact-set JSON (SPEC §4), optionally compared with
+    /// another (e.g. hand-tagged human contacts); both in the object frame.
+    Vf {
+        /// Contact set (docs/contact-set.md).
+        contacts: PathBuf,
+        /// Reference contact set to compare against (the human grasp).
+        #[arg(long)]
+        against: Option<PathBuf>,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print speed figures (VF evaluation, closing trials). Build with --release.
+    Bench {
+        /// Objects folder.
+        #[arg(long, default_value = "objects")]
+        objects_dir: PathBuf,
+    },
     /// List hands, their preshapes, and the scenes.
     List {
         /// Scenes folder.

@@ -107,3 +107,45 @@ fn cli_definition_is_consistent() {
     use clap::CommandFactory;
     graspmap::cli::Cli::command().debug_assert();
 }
+
+#[test]
+fn vf_compares_shipped_examples() {
+    let (code, out, err) = graspmap(&[
+        "vf",
+        "examples/vf/barrett_wrap.json",
+        "--against",
+        "examples/vf/human_power.json",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let c = &v["comparison"];
+    assert!(c["position_error_mm"].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        c["robot_vfs"].as_u64().unwrap() as usize,
+        v["decomposition"]["vfs"].as_array().unwrap().len()
+    );
+}
+
+#[test]
+fn vf_bad_contact_file_names_it() {
+    let d = setup("cli_vf_bad");
+    let p = write(
+        &d,
+        "c.json",
+        r#"{"version": 1, "fingers": [{"finger": "a", "contacts": [{"position": [0,0,0], "normal": [0,0,0]}]}]}"#,
+    );
+    let (code, _, err) = graspmap(&["vf", p.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("c.json") && err.contains("zero length"),
+        "{err}"
+    );
+    let p = write(&d, "u.json", r#"{"version": 1, "fingers": [], "extra": 1}"#);
+    let (code, _, err) = graspmap(&["vf", p.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("u.json") && err.contains("unknown field"),
+        "{err}"
+    );
+}

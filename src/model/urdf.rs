@@ -399,19 +399,20 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         {
             return Err(Error::invalid(path, el, "duplicate joint name"));
         }
-        let kind =
-            match j.joint_type {
-                urdf_rs::JointType::Revolute => JointKind::Revolute,
-                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                urdf_rs::JointType::Fixed => JointKind::Fixed,
-                ref other => return Err(Error::invalid(
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            ref other => {
+                return Err(Error::invalid(
                     path,
                     el,
                     format!(
                         "joint type {other:?} is not supported (use revolute, prismatic or fixed)"
                     ),
-                )),
-            };
+                ))
+            }
+        };
         let parent = find_link(&j.parent.link, &el)?;
         let child = find_link(&j.child.link, &el)?;
         if parent == child {

@@ -1,0 +1,104 @@
+//! `graspmap bench`: speed figures measured in-process (warm-up, then the median of batches).
+//! Kept in the binary rather than criterion so CI does not build a benchmark framework.
+
+use crate::error::Result;
+use crate::math::Pose;
+use crate::model::{HandModel, ObjectModel};
+use crate::sim::demo::{run_close, Placement};
+use crate::sim::SimParams;
+use crate::vf::{compare, decompose, Contact, ContactSet, FingerContacts};
+use std::path::Path;
+use std::time::Instant;
+
+/// Deterministic pseudo-random numbers in [-1, 1) (SplitMix64), for benchmark inputs.
+fn rng(seed: &mut u64) -> f64 {
+    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+}
+
+/// A 6-finger contact set with `n` contacts spread over the fingers.
+pub fn random_contact_set(n: usize, seed: u64) -> ContactSet {
+    let mut s = seed;
+    let names = ["palm", "thumb", "index", "middle", "ring", "little"];
+    let mut fingers: Vec<FingerContacts> = names
+        .iter()
+        .map(|n| FingerContacts {
+            finger: n.to_string(),
+            contacts: vec![],
+        })
+        .collect();
+    for i in 0..n {
+        let c = Contact {
+            position: [rng(&mut s) * 0.05, rng(&mut s) * 0.05, rng(&mut s) * 0.05],
+            normal: [rng(&mut s), rng(&mut s), rng(&mut s) + 1.5],
+            force: Some(1.0 + rng(&mut s).abs() * 5.0),
+        };
+        fingers[i % 6].contacts.push(c);
+    }
+    ContactSet {
+        version: 1,
+        frame: "object".into(),
+        fingers,
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Times `f` in `batches` batches of `per_batch` calls after a warm-up; returns seconds per call.
+pub fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut()) -> f64 {
+    for _ in 0..per_batch.max(1) {
+        f();
+    }
+    let mut v = Vec::with_capacity(batches);
+    for _ in 0..batches {
+        let t = Instant::now();
+        for _ in 0..per_batch {
+            f();
+        }
+        v.push(t.elapsed().as_secs_f64() / per_batch as f64);
+    }
+    median(v)
+}
+
+/// Runs the benchmarks and prints their figures.
+pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
+    let a = random_contact_set(20, 1);
+    let b = random_contact_set(20, 2);
+    let hb = decompose(&b).map_err(|e| crate::Error::Sim(e.to_string()))?;
+    let per = time_per_call(20, 2000, || {
+        let d = decompose(std::hint::black_box(&a)).expect("valid set");
+        std::hint::black_box(compare(&d, &hb));
+    });
+    println!("vf: 6 fingers, 20 contacts, 203 partitions + matching: {:.2} µs per evaluation (target < 20 µs)", per * 1e6);
+    let cyl = ObjectModel::load(&objects_dir.join("large_cylinder.urdf"))?;
+    let table = vec![(
+        ObjectModel::load(&objects_dir.join("table.urdf"))?,
+        Pose::IDENTITY,
+    )];
+    for (h, p) in [("barrett", "wrap"), ("karlsruhe", "power")] {
+        let hand = HandModel::load(&hands_dir.join(h))?;
+        let params = SimParams::default();
+        let mut steps = 0u64;
+        let mut sim_s = 0.0;
+        let per = time_per_call(5, 3, || {
+            let r = run_close(&hand, p, &cyl, &table, Placement::Side, 0.002, &params)
+                .expect("close runs");
+            sim_s = params.settle_s + r.outcome.duration_s;
+            steps = (sim_s / params.dt).round() as u64;
+        });
+        println!(
+            "close: {h} '{p}' on the can: {:.1} ms per close ({steps} steps, {sim_s:.2} s simulated), {:.0} steps/s, {:.1} closes/s",
+            per * 1e3,
+            steps as f64 / per,
+            1.0 / per
+        );
+    }
+    Ok(())
+}
