@@ -13,6 +13,23 @@ fn object(name: &str) -> ObjectModel {
     ObjectModel::load(&repo().join("objects").join(format!("{name}.urdf"))).unwrap()
 }
 
+/// The `close` demo: hand beside the can on the table, 2 mm gap.
+fn close_on_can(
+    hand: &graspmap::model::HandModel,
+    preshape: &str,
+) -> graspmap::sim::demo::CloseResult {
+    run_close(
+        hand,
+        preshape,
+        &object("large_cylinder"),
+        &[(object("table"), Pose::IDENTITY)],
+        Placement::Side,
+        0.002,
+        &SimParams::default(),
+    )
+    .unwrap()
+}
+
 #[test]
 fn every_preshape_closes_in_free_space_with_exact_couplings() {
     let params = SimParams::default();
@@ -86,16 +103,7 @@ fn every_preshape_closes_in_free_space_with_exact_couplings() {
 #[test]
 fn barrett_wrap_touches_large_cylinder_with_all_fingers() {
     let hand = load_hand("barrett");
-    let r = run_close(
-        &hand,
-        "wrap",
-        &object("large_cylinder"),
-        &[(object("table"), Pose::IDENTITY)],
-        Placement::Side,
-        0.002,
-        &SimParams::default(),
-    )
-    .unwrap();
+    let r = close_on_can(&hand, "wrap");
     for f in ["f1", "f2", "f3"] {
         assert!(
             r.contacts.iter().any(|c| c.finger == f && c.force_n > 0.0),
@@ -121,16 +129,7 @@ fn barrett_wrap_touches_large_cylinder_with_all_fingers() {
 #[test]
 fn barrett_breakaway_holds_proximal_and_closes_distal() {
     let hand = load_hand("barrett");
-    let r = run_close(
-        &hand,
-        "wrap",
-        &object("large_cylinder"),
-        &[(object("table"), Pose::IDENTITY)],
-        Placement::Side,
-        0.002,
-        &SimParams::default(),
-    )
-    .unwrap();
+    let r = close_on_can(&hand, "wrap");
     assert!(
         !r.outcome.breakaways.is_empty(),
         "no breakaway on a blocked wrap: {r}"
@@ -173,16 +172,7 @@ fn barrett_breakaway_holds_proximal_and_closes_distal() {
 fn karlsruhe_and_human_close_on_the_can() {
     for (h, p) in [("karlsruhe", "power"), ("human", "large_diameter")] {
         let hand = load_hand(h);
-        let r = run_close(
-            &hand,
-            p,
-            &object("large_cylinder"),
-            &[(object("table"), Pose::IDENTITY)],
-            Placement::Side,
-            0.002,
-            &SimParams::default(),
-        )
-        .unwrap();
+        let r = close_on_can(&hand, p);
         let mut fingers: Vec<&str> = r.contacts.iter().map(|c| c.finger.as_str()).collect();
         fingers.sort();
         fingers.dedup();
@@ -199,16 +189,7 @@ fn karlsruhe_and_human_close_on_the_can() {
 fn same_inputs_give_bit_identical_results() {
     let hand = load_hand("barrett");
     let run = || {
-        let r = run_close(
-            &hand,
-            "wrap",
-            &object("large_cylinder"),
-            &[(object("table"), Pose::IDENTITY)],
-            Placement::Side,
-            0.002,
-            &SimParams::default(),
-        )
-        .unwrap();
+        let r = close_on_can(&hand, "wrap");
         serde_json::to_string(&r).unwrap()
     };
     assert_eq!(run(), run());

@@ -114,15 +114,25 @@ fn moving_link_without_mass_is_rejected() {
     assert!(e.contains("link 'b'") && e.contains("no <inertial>"), "{e}");
 }
 
+/// Copies a shipped hand, replaces the first `from` in one of its files and returns the load error.
+fn broken_hand_error(test: &str, hand: &str, file: &str, from: &str, to: &str) -> String {
+    let d = setup(test);
+    let h = copy_hand(hand, &d);
+    let text = std::fs::read_to_string(h.join(file)).unwrap();
+    assert!(text.contains(from), "{file} has no '{from}'");
+    std::fs::write(h.join(file), text.replacen(from, to, 1)).unwrap();
+    HandModel::load(&h).unwrap_err().to_string()
+}
+
 #[test]
 fn hand_json_unknown_field_is_rejected() {
-    let d = setup("hand_unknown_field");
-    let h = copy_hand("barrett", &d);
-    let text = std::fs::read_to_string(h.join("hand.json"))
-        .unwrap()
-        .replacen("{", "{\n  \"colour\": \"red\",", 1);
-    std::fs::write(h.join("hand.json"), text).unwrap();
-    let e = HandModel::load(&h).unwrap_err().to_string();
+    let e = broken_hand_error(
+        "hand_unknown_field",
+        "barrett",
+        "hand.json",
+        "{",
+        "{\n  \"colour\": \"red\",",
+    );
     assert!(
         e.contains("hand.json") && e.contains("unknown field `colour`"),
         "{e}"
@@ -131,13 +141,13 @@ fn hand_json_unknown_field_is_rejected() {
 
 #[test]
 fn mapping_to_unknown_preshape_is_rejected() {
-    let d = setup("mapping_unknown_preshape");
-    let h = copy_hand("barrett", &d);
-    let text = std::fs::read_to_string(h.join("mapping.json"))
-        .unwrap()
-        .replacen("\"wrap\"", "\"hook\"", 1);
-    std::fs::write(h.join("mapping.json"), text).unwrap();
-    let e = HandModel::load(&h).unwrap_err().to_string();
+    let e = broken_hand_error(
+        "mapping_unknown_preshape",
+        "barrett",
+        "mapping.json",
+        "\"wrap\"",
+        "\"hook\"",
+    );
     assert!(
         e.contains("mapping.json") && e.contains("unknown preshape 'hook'"),
         "{e}"
@@ -146,13 +156,13 @@ fn mapping_to_unknown_preshape_is_rejected() {
 
 #[test]
 fn preshape_value_outside_limits_is_rejected() {
-    let d = setup("preshape_limits");
-    let h = copy_hand("barrett", &d);
-    let text = std::fs::read_to_string(h.join("preshapes.json"))
-        .unwrap()
-        .replacen("\"f1_j1\": 0.0", "\"f1_j1\": 9.0", 1);
-    std::fs::write(h.join("preshapes.json"), text).unwrap();
-    let e = HandModel::load(&h).unwrap_err().to_string();
+    let e = broken_hand_error(
+        "preshape_limits",
+        "barrett",
+        "preshapes.json",
+        "\"f1_j1\": 0.0",
+        "\"f1_j1\": 9.0",
+    );
     assert!(
         e.contains("preshapes.json") && e.contains("outside the joint limits"),
         "{e}"
@@ -225,12 +235,12 @@ fn every_shipped_file_validates() {
 #[test]
 fn preshape_target_that_breaks_a_mimic_limit_is_rejected() {
     // SVH middle DIP = 1.0454 × middle_distal with a 1.334 rad limit: 1.334 is unreachable.
-    let d = setup("preshape_mimic_limit");
-    let h = copy_hand("karlsruhe", &d);
-    let text = std::fs::read_to_string(h.join("preshapes.json"))
-        .unwrap()
-        .replacen("\"target\": 1.276", "\"target\": 1.334", 1);
-    std::fs::write(h.join("preshapes.json"), text).unwrap();
-    let e = HandModel::load(&h).unwrap_err().to_string();
+    let e = broken_hand_error(
+        "preshape_mimic_limit",
+        "karlsruhe",
+        "preshapes.json",
+        "\"target\": 1.276",
+        "\"target\": 1.334",
+    );
     assert!(e.contains("mimic joint 'middle_dip'"), "{e}");
 }
