@@ -62,6 +62,32 @@ pub enum Command {
         #[arg(long, default_value = "scenes")]
         scenes_dir: PathBuf,
     },
+    /// Run one mapped grasp trial (SPEC §3): preshape, side/top approach, palm-tactile replanning
+    /// loop, close, hold test; with `--hand human`, the human reference grasp. Prints what
+    /// happened and the VF errors against the human reference.
+    Run {
+        /// Scene file.
+        #[arg(long)]
+        scene: PathBuf,
+        /// Hand name (folder under --hands-dir) or path.
+        #[arg(long)]
+        hand: String,
+        /// Object-pose error of the robot's belief: RHO@BETA, e.g. 5cm@60deg (default: none).
+        #[arg(long, default_value = "0")]
+        object_error: String,
+        /// Trial seed (recorded in the result).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Skip the hold test.
+        #[arg(long)]
+        no_hold: bool,
+        /// Folder to write trial.json and plan.json into.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the trial as JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Virtual-finger decomposition of a contact-set JSON (SPEC §4), optionally compared with
     /// another (e.g. hand-tagged human contacts); both in the object frame.
     Vf {

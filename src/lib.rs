@@ -6,6 +6,7 @@ pub mod app;
 pub mod bench;
 pub mod cli;
 pub mod error;
+pub mod execute;
 pub mod grasp;
 pub mod math;
 pub mod model;

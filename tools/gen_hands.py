@@ -154,7 +154,8 @@ def barrett():
 finger flexion axes (F3 at +y, F1/F2 at -y at spread 0). Dimensions [hands.md §1.1, §1.4-1.6]:
 spread axes at x = -/+25 mm; knuckle (spread -> flexion axis) 50 mm; flexion-axis plane Dw = 76 mm;
 proximal 70 mm; distal reaches 57 mm past its axis with a fixed 42 deg inward bend (in the joint
-origin, so q = 0 is the bent rest); proximal 0-140 deg; distal 0-48 deg relative, = proximal/3 by
+origin, so q = 0 is the bent rest); proximal 0-140 deg, q = 0 = fingers straight out in the palm
+plane (the D-H zero: x2 = x1, fully open), 90 deg = perpendicular to the palm; distal 0-48 deg relative, = proximal/3 by
 <mimic> (TorqueSwitch clutch released by the harness on breakaway, see hand.json); spread 0-180 deg,
 F2 mirrors F1. Masses [hands.md §1.5 suggestion]: palm 0.60, knuckle 0.05, proximal 0.10,
 distal 0.07 kg per finger -> 1.21 kg. Palm pad 76 x 41.5 mm (24 cells), fingertip pads 8 x 3 cells.""")
@@ -169,8 +170,8 @@ distal 0.07 kg per finger -> 1.21 kg. Palm pad 76 x 41.5 mm (24 cells), fingerti
     dw = 0.076
     def finger(p, parent, xyz, rpy):
         u.link(f"{p}_prox", 0.10, [box(0.024, 0.022, 0.070, (0, 0, 0.035))])
-        u.joint(f"{p}_j2", "revolute", parent, f"{p}_prox", xyz, rpy, (1, 0, 0), 0, math.radians(140), 1.5, 1.5,
-                comment=f"{p} proximal flexion: + closes towards the palm centre")
+        u.joint(f"{p}_j2", "revolute", parent, f"{p}_prox", xyz, (-PI / 2, 0, 0), (1, 0, 0), 0, math.radians(140), 1.5, 1.5,
+                comment=f"{p} proximal flexion: q = 0 lies flat, pointing radially out in the palm plane (D-H: x2 = x1 at theta2 = 0); + rotates it up over the palm")
         u.link(f"{p}_dist", 0.07, [box(0.020, 0.016, 0.048, (0, 0, 0.024)),
                                    cyl(0.009, 0.020, (0, 0, 0.048), (0, PI / 2, 0))])
         u.joint(f"{p}_j3", "revolute", f"{p}_prox", f"{p}_dist", (0, 0, 0.070), (math.radians(42), 0, 0), (1, 0, 0),

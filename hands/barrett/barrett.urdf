@@ -4,7 +4,8 @@ Barrett BH8-280, base frame: origin at the wrist flange centre, +z palm normal, 
 finger flexion axes (F3 at +y, F1/F2 at -y at spread 0). Dimensions [hands.md §1.1, §1.4-1.6]:
 spread axes at x = -/+25 mm; knuckle (spread -> flexion axis) 50 mm; flexion-axis plane Dw = 76 mm;
 proximal 70 mm; distal reaches 57 mm past its axis with a fixed 42 deg inward bend (in the joint
-origin, so q = 0 is the bent rest); proximal 0-140 deg; distal 0-48 deg relative, = proximal/3 by
+origin, so q = 0 is the bent rest); proximal 0-140 deg, q = 0 = fingers straight out in the palm
+plane (the D-H zero: x2 = x1, fully open), 90 deg = perpendicular to the palm; distal 0-48 deg relative, = proximal/3 by
 <mimic> (TorqueSwitch clutch released by the harness on breakaway, see hand.json); spread 0-180 deg,
 F2 mirrors F1. Masses [hands.md §1.5 suggestion]: palm 0.60, knuckle 0.05, proximal 0.10,
 distal 0.07 kg per finger -> 1.21 kg. Palm pad 76 x 41.5 mm (24 cells), fingertip pads 8 x 3 cells.
@@ -51,10 +52,10 @@ distal 0.07 kg per finger -> 1.21 kg. Palm pad 76 x 41.5 mm (24 cells), fingerti
     <visual><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.024 0.022 0.07"/></geometry></visual>
     <collision><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.024 0.022 0.07"/></geometry></collision>
   </link>
-  <!-- f1 proximal flexion: + closes towards the palm centre -->
+  <!-- f1 proximal flexion: q = 0 lies flat, pointing radially out in the palm plane (D-H: x2 = x1 at theta2 = 0); + rotates it up over the palm -->
   <joint name="f1_j2" type="revolute">
     <parent link="f1_knuckle"/><child link="f1_prox"/>
-    <origin xyz="0 0.05 0" rpy="0 0 0"/>
+    <origin xyz="0 0.05 0" rpy="-1.570796 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="0" upper="2.443461" effort="1.5" velocity="1.5"/>
   </joint>
@@ -100,10 +101,10 @@ distal 0.07 kg per finger -> 1.21 kg. Palm pad 76 x 41.5 mm (24 cells), fingerti
     <visual><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.024 0.022 0.07"/></geometry></visual>
     <collision><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.024 0.022 0.07"/></geometry></collision>
   </link>
-  <!-- f2 proximal flexion: + closes towards the palm centre -->
+  <!-- f2 proximal flexion: q = 0 lies flat, pointing radially out in the palm plane (D-H: x2 = x1 at theta2 = 0); + rotates it up over the palm -->
   <joint name="f2_j2" type="revolute">
     <parent link="f2_knuckle"/><child link="f2_prox"/>
-    <origin xyz="0 0.05 0" rpy="0 0 0"/>
+    <origin xyz="0 0.05 0" rpy="-1.570796 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="0" upper="2.443461" effort="1.5" velocity="1.5"/>
   </joint>
@@ -136,10 +137,10 @@ distal 0.07 kg per finger -> 1.21 kg. Palm pad 76 x 41.5 mm (24 cells), fingerti
     <visual><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.024 0.022 0.07"/></geometry></visual>
     <collision><origin xyz="0 0 0.035" rpy="0 0 0"/><geometry><box size="0.024 0.022 0.07"/></geometry></collision>
   </link>
-  <!-- f3 proximal flexion: + closes towards the palm centre -->
+  <!-- f3 proximal flexion: q = 0 lies flat, pointing radially out in the palm plane (D-H: x2 = x1 at theta2 = 0); + rotates it up over the palm -->
   <joint name="f3_j2" type="revolute">
     <parent link="base"/><child link="f3_prox"/>
-    <origin xyz="0 0.05 0.076" rpy="0 0 0"/>
+    <origin xyz="0 0.05 0.076" rpy="-1.570796 0 0"/>
     <axis xyz="1 0 0"/>
     <limit lower="0" upper="2.443461" effort="1.5" velocity="1.5"/>
   </joint>

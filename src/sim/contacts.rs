@@ -35,28 +35,30 @@ fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
 
 /// All current hand–object contacts with their forces.
 pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
+    contacts_where(hand, w, |t| t == ColliderTag::Object)
+}
+
+/// Everything the hand touches (object and fixtures): what its tactile sensors feel, without
+/// knowing what the touched thing is.
+pub fn hand_contacts_any(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
+    contacts_where(hand, w, |t| matches!(t, ColliderTag::Object | ColliderTag::Fixture(_)))
+}
+
+fn contacts_where(hand: &HandModel, w: &SimWorld, other_ok: impl Fn(ColliderTag) -> bool) -> Vec<HandContact> {
     let dt = w.pw.integration_parameters.dt;
     let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
         let (t1, t2) = (tag(w, pair.collider1), tag(w, pair.collider2));
         let (link, hand_is_1) = match (t1, t2) {
-            (Some(ColliderTag::Hand(l)), Some(ColliderTag::Object)) => (l, true),
-            (Some(ColliderTag::Object), Some(ColliderTag::Hand(l))) => (l, false),
+            (Some(ColliderTag::Hand(l)), Some(o)) if other_ok(o) => (l, true),
+            (Some(o), Some(ColliderTag::Hand(l))) if other_ok(o) => (l, false),
             _ => continue,
         };
-        let hand_col = if hand_is_1 {
-            pair.collider1
-        } else {
-            pair.collider2
-        };
+        let hand_col = if hand_is_1 { pair.collider1 } else { pair.collider2 };
         let cpose = *w.pw.colliders[hand_col].position();
         let pad = hand.pads.iter().position(|p| p.link == link);
         for m in pair.solver_manifolds() {
-            let n = if hand_is_1 {
-                m.data.normal
-            } else {
-                -m.data.normal
-            };
+            let n = if hand_is_1 { m.data.normal } else { -m.data.normal };
             for p in &m.points {
                 if !(p.dist <= 0.0 || p.data.impulse > 0.0) {
                     continue;
@@ -68,10 +70,7 @@ pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> 
                     let lp = w.link_pose(pad.link).inverse_transform_point(wp);
                     pad.cell_at(lp).map(|c| (pad.name.clone(), c))
                 });
-                let finger = hand
-                    .finger_of(link)
-                    .map(|f| hand.fingers[f.0].name.clone())
-                    .unwrap_or_else(|| "unassigned".into());
+                let finger = hand.finger_of(link).map(|f| hand.fingers[f.0].name.clone()).unwrap_or_else(|| "unassigned".into());
                 out.push(HandContact {
                     link: hand.tree.link_ref(link).name.clone(),
                     finger,

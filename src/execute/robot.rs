@@ -1,0 +1,404 @@
+//! The robot side of a trial. It is given a [`RobotTask`] (what the robot believes: the
+//! believed object pose and the human grasp) and a [`RobotIo`] (what it can do and sense:
+//! move the wrist, drive joints, read joint encoders and contact/tactile sensors). Neither
+//! holds the true object pose or a handle to the object body: the separation is in the types.
+
+use crate::error::{Error, Result};
+use crate::grasp::GraspType;
+use crate::math::{Pose, Vec3};
+use crate::model::hand::{MappingEntry, Preshape};
+use crate::model::HandModel;
+use crate::sim::close::{close, hold_open, sample, CloseOutcome, JointSample};
+use crate::sim::contacts::{hand_contacts_any, pad_reading, HandContact};
+use crate::sim::{SimParams, SimWorld};
+use serde::{Deserialize, Serialize};
+
+/// Side or top approach (SPEC §3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Approach {
+    /// Horizontal, along the horizontal part of the palm normal.
+    Side,
+    /// Vertical, downwards.
+    Top,
+}
+
+/// What the robot is told: everything is in the world frame of its belief.
+#[derive(Clone, Debug)]
+pub struct RobotTask {
+    /// Human grasp G_h.
+    pub grasp: GraspType,
+    /// Believed object pose p̂_o (world).
+    pub believed_world_t_object: Pose,
+    /// Human palm frame in the object frame (p_h→o, o_h→o).
+    pub object_t_palm: Pose,
+    /// The human's own palm-to-fingertip standoff for this grasp (0 for volar human grasps), m.
+    pub human_standoff_m: f32,
+}
+
+/// Controller settings (SPEC §3 [choice]s; defaults documented in the README).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerParams {
+    /// Approach starts this far before the goal along a, m (default: 0.10).
+    pub approach_distance_m: f32,
+    /// Volar approach continues this far past the goal before giving up, m (default: 0.04).
+    pub overshoot_m: f32,
+    /// Approach and retreat speed, m/s (default: 0.15).
+    pub speed_m_s: f32,
+    /// Initial α of the replanning rule (default: 0.5).
+    pub alpha0: f32,
+    /// Maximum number of replans before closing anyway (flagged) (default: 8).
+    pub max_replans: usize,
+    /// "Roughly horizontal" palm normal: within this angle of the table plane, deg (default: 45).
+    pub side_angle_deg: f32,
+    /// Hold test: lift height, m (default: 0.10).
+    pub lift_m: f32,
+    /// Hold test: lift speed, m/s (default: 0.10).
+    pub lift_speed_m_s: f32,
+    /// Hold test: dwell at the top before measuring, s (default: 0.3).
+    pub hold_s: f32,
+    /// Record a trace sample every this many steps (default: 4).
+    pub trace_every: usize,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams {
+            approach_distance_m: 0.10,
+            overshoot_m: 0.04,
+            speed_m_s: 0.15,
+            alpha0: 0.5,
+            max_replans: 8,
+            side_angle_deg: 45.0,
+            lift_m: 0.10,
+            lift_speed_m_s: 0.10,
+            hold_s: 0.3,
+            trace_every: 4,
+        }
+    }
+}
+
+/// The robot's actuators and sensors on a simulated world.
+pub struct RobotIo<'a> {
+    hand: &'a HandModel,
+    w: &'a mut SimWorld,
+    /// Trace sink: joint states, wrist pose and palm force every `trace_every` steps.
+    pub trace: Vec<TraceSample>,
+    trace_every: usize,
+}
+
+/// One trace sample.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TraceSample {
+    /// Joint values (one per URDF joint).
+    pub joints: JointSample,
+    /// Wrist (hand base) position, world, m.
+    pub wrist: [f32; 3],
+    /// Per-cell palm-pad normal force, N.
+    pub palm_cells: Vec<f32>,
+}
+
+impl<'a> RobotIo<'a> {
+    /// Wraps a world for the controller.
+    pub fn new(hand: &'a HandModel, w: &'a mut SimWorld, trace_every: usize) -> Self {
+        RobotIo { hand, w, trace: Vec::new(), trace_every: trace_every.max(1) }
+    }
+    /// Simulated time, s.
+    pub fn t(&self) -> f32 {
+        self.w.t
+    }
+    fn record(&mut self) {
+        if self.w.steps % self.trace_every as u64 == 0 {
+            let contacts = hand_contacts_any(self.hand, self.w);
+            self.trace.push(TraceSample {
+                joints: sample(self.hand, self.w),
+                wrist: crate::math::arr(self.w.wrist_pose().translation),
+                palm_cells: pad_reading(self.hand, self.hand.palm_pad, &contacts),
+            });
+        }
+    }
+    /// Commands the wrist (hand base pose) for the next step and steps the world.
+    pub fn step_to(&mut self, world_t_base: Pose) {
+        self.w.drive_wrist(world_t_base);
+        self.w.step();
+        self.record();
+    }
+    /// Hand base pose as commanded.
+    pub fn wrist(&self) -> Pose {
+        self.w.wrist_pose()
+    }
+    /// Contact sensing: every touching contact of the hand with anything, with its force.
+    pub fn touches(&self) -> Vec<HandContact> {
+        hand_contacts_any(self.hand, self.w)
+    }
+    /// Holds the open preshape.
+    pub fn hold_open(&mut self, pre: &Preshape) {
+        hold_open(self.hand, self.w, pre);
+    }
+    /// Closes the synergy with the wrist held at its current pose.
+    pub fn close(&mut self, pre: &Preshape, params: &SimParams) -> CloseOutcome {
+        let hold = self.w.wrist_pose();
+        let hand = self.hand;
+        let every = self.trace_every as u64;
+        let mut trace = std::mem::take(&mut self.trace);
+        let out = close(hand, self.w, pre, params, |w| {
+            if w.steps % every == 0 {
+                let contacts = hand_contacts_any(hand, w);
+                trace.push(TraceSample { joints: sample(hand, w), wrist: crate::math::arr(w.wrist_pose().translation), palm_cells: pad_reading(hand, hand.palm_pad, &contacts) });
+            }
+        });
+        self.trace = trace;
+        let _ = hold;
+        out
+    }
+    /// Non-finite state detected.
+    pub fn blew_up(&self) -> bool {
+        self.w.has_non_finite()
+    }
+}
+
+/// First touch during an approach.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Touch {
+    /// Time, s.
+    pub t: f32,
+    /// Link that touched.
+    pub link: String,
+    /// Its real finger.
+    pub finger: String,
+    /// Contact point, world, m.
+    pub point: [f32; 3],
+    /// Normal force, N.
+    pub force_n: f32,
+    /// On the palm pad?
+    pub palm: bool,
+}
+
+/// One replanning step of the volar loop.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Replan {
+    /// The finger contact that triggered it.
+    pub touch: Touch,
+    /// α used.
+    pub alpha: f32,
+    /// Goal before, world, m.
+    pub goal_before: [f32; 3],
+    /// Goal after p ← α·p_c + (1−α)·p.
+    pub goal_after: [f32; 3],
+}
+
+/// A palm-frame waypoint of the executed plan (SPEC §7).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Waypoint {
+    /// "start", "approach", "contact", "retreat", "close", "lift".
+    pub kind: String,
+    /// Palm frame position, world, m.
+    pub position: [f32; 3],
+    /// Palm frame orientation, world, quaternion [x, y, z, w].
+    pub orientation_xyzw: [f32; 4],
+    /// Time reached, s.
+    pub t: f32,
+}
+
+/// What the robot did (the controller's output; the evaluation adds the truth).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Execution {
+    /// Preshape used.
+    pub preshape: String,
+    /// Volar strategy?
+    pub volar: bool,
+    /// Side or top.
+    pub approach: Approach,
+    /// Unit approach vector a, world.
+    pub approach_vector: [f32; 3],
+    /// First touch of any approach (None: nothing touched).
+    pub first_touch: Option<Touch>,
+    /// Replans of the volar loop.
+    pub replans: Vec<Replan>,
+    /// The replan bound was hit (closed anyway).
+    pub replan_bound_hit: bool,
+    /// The approach ended on a palm contact.
+    pub palm_contact_on_approach: bool,
+    /// Closing outcome.
+    pub close: CloseOutcome,
+    /// Palm-frame waypoints.
+    pub waypoints: Vec<Waypoint>,
+    /// Preshape open joint values, by joint name.
+    pub preshape_joints: Vec<(String, f32)>,
+}
+
+/// How far the open preshape reaches beyond the palm along the palm normal, m: the approach
+/// starts this much further back so nothing touches before the approach begins.
+pub fn reach_along_normal(hand: &HandModel, pre: &Preshape) -> f32 {
+    let q = hand.tree.expand(&pre.open);
+    let poses = hand.tree.forward_kinematics(&q, Pose::IDENTITY);
+    let palm_t_base = hand.base_t_palm().inverse();
+    let mut reach: f32 = 0.0;
+    for (i, l) in hand.tree.links.iter().enumerate() {
+        let palm_t_link = palm_t_base * poses[i];
+        let d = palm_t_link.rotation.inverse() * Vec3::Z;
+        for s in &l.collisions {
+            let p = palm_t_link.transform_point(crate::model::report::support(s, d));
+            reach = reach.max(p.z);
+        }
+    }
+    reach
+}
+
+fn palm_pose_to_base(hand: &HandModel, world_t_palm: Pose) -> Pose {
+    world_t_palm * hand.base_t_palm().inverse()
+}
+
+/// Chooses side or top and the approach vector from the (believed-frame) palm normal.
+pub fn approach_for(palm_normal_world: Vec3, side_angle_deg: f32) -> (Approach, Vec3) {
+    let n = palm_normal_world.normalize_or_zero();
+    let horiz = Vec3::new(n.x, n.y, 0.0);
+    // Angle to the table plane = asin(|n.z|).
+    if n.z.abs() < side_angle_deg.to_radians().sin() && horiz.length() > 1e-6 {
+        (Approach::Side, horiz.normalize())
+    } else {
+        (Approach::Top, -Vec3::Z)
+    }
+}
+
+fn waypoint(kind: &str, p: Pose, t: f32) -> Waypoint {
+    let q = p.rotation;
+    Waypoint { kind: kind.into(), position: crate::math::arr(p.translation), orientation_xyzw: [q.x, q.y, q.z, q.w], t }
+}
+
+/// The hand's start pose for a task (palm at the approach start of the first approach).
+pub fn start_pose(hand: &HandModel, task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> Result<Pose> {
+    let (palm0, a, goal) = plan_frame(task, entry, cp);
+    let back = cp.approach_distance_m + reach_along_normal(hand, hand.preshape(&entry.preshape)?);
+    Ok(palm_pose_to_base(hand, Pose::from_parts(goal - a * back, palm0.rotation)))
+}
+
+fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> (Pose, Vec3, Vec3) {
+    let palm = task.believed_world_t_object * task.object_t_palm;
+    let (_, a) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
+    let mut goal = palm.translation;
+    if !entry.volar {
+        // p − δ: stop so the fingertips, not the palm, meet the object. p is where the
+        // human's fingertips/palm meet the object: the human palm moved by its own standoff.
+        goal += a * (task.human_standoff_m - entry.standoff_m);
+    }
+    (palm, a, goal)
+}
+
+/// Runs Algorithm 1 (SPEC §3) on the robot interface. The world must have been built with the
+/// hand at [`start_pose`] in the preshape's open configuration.
+pub fn execute(hand: &HandModel, task: &RobotTask, io: &mut RobotIo, sim: &SimParams, cp: &ControllerParams) -> Result<Execution> {
+    let entry = hand.mapping.get(&task.grasp).ok_or_else(|| Error::Usage(format!("hand '{}' has no mapping for grasp {}", hand.name, task.grasp)))?;
+    let pre = hand.preshape(&entry.preshape)?;
+    let (palm, a, mut goal) = plan_frame(task, entry, cp);
+    let (approach, _) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
+    let rot = palm.rotation;
+    let at = |p: Vec3| Pose::from_parts(p, rot);
+    let dt = sim.dt;
+    let step_len = cp.speed_m_s * dt;
+    let mut waypoints = Vec::new();
+    io.hold_open(pre);
+    // Settle in the preshape at the start, clear of the object by the hand's reach.
+    let back = cp.approach_distance_m + reach_along_normal(hand, pre);
+    let start = goal - a * back;
+    let settle = (sim.settle_s / dt).round() as usize;
+    for _ in 0..settle {
+        io.step_to(palm_pose_to_base(hand, at(start)));
+    }
+    waypoints.push(waypoint("start", at(start), io.t()));
+    let threshold = hand.tactile_threshold_n;
+    let palm_pad_link = &hand.tree.link_ref(hand.pads[hand.palm_pad].link).name;
+    let mut first_touch = None;
+    let mut replans = Vec::new();
+    let mut alpha = cp.alpha0;
+    let mut palm_contact = false;
+    let mut bound_hit = false;
+    let mut pos = start;
+    loop {
+        // Approach along a from the current start towards the goal (volar: until a touch).
+        let end = goal + if entry.volar { a * cp.overshoot_m } else { Vec3::ZERO };
+        let total = (end - pos).dot(a).max(0.0);
+        let n = (total / step_len).ceil() as usize;
+        let mut touch: Option<Touch> = None;
+        for _ in 0..n {
+            pos += a * step_len.min((end - pos).dot(a).max(0.0));
+            io.step_to(palm_pose_to_base(hand, at(pos)));
+            if io.blew_up() {
+                return Err(Error::Sim("non-finite state during the approach".into()));
+            }
+            if !entry.volar {
+                continue;
+            }
+            let touches = io.touches();
+            // The strongest touch above the tactile threshold this step; palm pad first.
+            let best = touches
+                .iter()
+                .filter(|c| c.force_n >= threshold)
+                .max_by(|x, y| (x.link == *palm_pad_link).cmp(&(y.link == *palm_pad_link)).then(x.force_n.total_cmp(&y.force_n)));
+            if let Some(c) = best {
+                touch = Some(Touch { t: io.t(), link: c.link.clone(), finger: c.finger.clone(), point: c.point, force_n: c.force_n, palm: c.link == *palm_pad_link });
+                break;
+            }
+        }
+        waypoints.push(waypoint(if touch.is_some() { "contact" } else { "approach" }, at(pos), io.t()));
+        let Some(t) = touch else { break };
+        if first_touch.is_none() {
+            first_touch = Some(t.clone());
+        }
+        if t.palm {
+            palm_contact = true;
+            break;
+        }
+        if replans.len() >= cp.max_replans {
+            bound_hit = true;
+            break;
+        }
+        // Finger first: retreat along −a, replan the goal towards the contact, approach again.
+        let pc = crate::math::vec3(t.point);
+        let new_goal = pc * alpha + goal * (1.0 - alpha);
+        // The retreat ends on the new approach line, as far back as the first start.
+        let retreat_to = new_goal - a * back;
+        let dist = (retreat_to - pos).length();
+        let n = (dist / step_len).ceil().max(1.0) as usize;
+        let from = pos;
+        for k in 1..=n {
+            pos = from.lerp(retreat_to, k as f32 / n as f32);
+            io.step_to(palm_pose_to_base(hand, at(pos)));
+        }
+        waypoints.push(waypoint("retreat", at(pos), io.t()));
+        replans.push(Replan { touch: t, alpha, goal_before: crate::math::arr(goal), goal_after: crate::math::arr(new_goal) });
+        goal = new_goal;
+        alpha *= alpha;
+    }
+    waypoints.push(waypoint("close", at(pos), io.t()));
+    let close = io.close(pre, sim);
+    Ok(Execution {
+        preshape: pre.name.clone(),
+        volar: entry.volar,
+        approach,
+        approach_vector: crate::math::arr(a),
+        first_touch,
+        replans,
+        replan_bound_hit: bound_hit,
+        palm_contact_on_approach: palm_contact,
+        close,
+        waypoints,
+        preshape_joints: pre.open.iter().map(|(j, v)| (hand.tree.joint_ref(*j).name.clone(), *v)).collect(),
+    })
+}
+
+/// Hold test: lift the wrist by `lift_m` and dwell; the caller measures the object.
+pub fn lift(hand: &HandModel, io: &mut RobotIo, cp: &ControllerParams, sim: &SimParams, waypoints: &mut Vec<Waypoint>) {
+    let base0 = io.wrist();
+    let n = (cp.lift_m / (cp.lift_speed_m_s * sim.dt)).ceil().max(1.0) as usize;
+    for k in 1..=n {
+        let p = Pose::from_parts(base0.translation + Vec3::Z * (cp.lift_m * k as f32 / n as f32), base0.rotation);
+        io.step_to(p);
+    }
+    let top = io.wrist();
+    for _ in 0..(cp.hold_s / sim.dt).round() as usize {
+        io.step_to(top);
+    }
+    waypoints.push(waypoint("lift", top * hand.base_t_palm(), io.t()));
+}
