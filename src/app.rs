@@ -263,7 +263,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                 crate::execute::run_human_reference(&hand, &sc, &sim)?
             } else {
                 let spec = crate::execute::TrialSpec { hand: hand.name.clone(), scene: sc.name.clone(), object_error: err, seed: *seed, hold_test: !no_hold };
-                crate::execute::run_trial(&hand, &sc, &spec, crate::execute::trial::human_standoff(human.as_ref(), sc.grasp), &sim, &cp)?
+                crate::execute::run_trial(&hand, &sc, &spec, crate::execute::trial::human_grasp_centre(human.as_ref(), sc.grasp), &sim, &cp)?
             };
             let reference = match (&human, is_human) {
                 (Some(h), false) => Some(crate::execute::run_human_reference(h, &sc, &sim)?),

@@ -32,8 +32,9 @@ pub struct RobotTask {
     pub believed_world_t_object: Pose,
     /// Human palm frame in the object frame (p_h→o, o_h→o).
     pub object_t_palm: Pose,
-    /// The human's own palm-to-fingertip standoff for this grasp (0 for volar human grasps), m.
-    pub human_standoff_m: f32,
+    /// The human's grasp centre for this grasp in its palm frame, m (human mapping: x, y from
+    /// `grasp_centre_xy_m`, z = its standoff; zero for volar human grasps).
+    pub human_grasp_centre_m: [f32; 3],
 }
 
 /// Controller settings (SPEC §3 [choice]s; defaults documented in the README).
@@ -128,9 +129,11 @@ impl<'a> RobotIo<'a> {
     pub fn wrist(&self) -> Pose {
         self.w.wrist_pose()
     }
-    /// Contact sensing: every touching contact of the hand with anything, with its force.
+    /// Contact sensing: touching contacts of the hand with the object, with their forces.
+    /// Contacts with fixtures (table, stands) are not reported: the robot knows those exactly,
+    /// so it can attribute a touch at their surfaces to them.
     pub fn touches(&self) -> Vec<HandContact> {
-        hand_contacts_any(self.hand, self.w)
+        crate::sim::contacts::hand_object_contacts(self.hand, self.w)
     }
     /// Holds the open preshape.
     pub fn hold_open(&mut self, pre: &Preshape) {
@@ -142,7 +145,14 @@ impl<'a> RobotIo<'a> {
         let hand = self.hand;
         let every = self.trace_every as u64;
         let mut trace = std::mem::take(&mut self.trace);
+        let dbg = std::env::var("GRASPMAP_DEBUG").is_ok();
         let out = close(hand, self.w, pre, params, |w| {
+            if dbg && w.steps % 24 == 0 {
+                let c = crate::sim::contacts::hand_contacts_any(hand, w);
+                let q: Vec<String> = sample(hand, w).q.iter().map(|x| format!("{x:.2}")).collect();
+                let o = w.object_pose().translation;
+                eprintln!("t={:.2} obj=[{:.3},{:.3},{:.3}] q={} contacts={:?}", w.t, o.x, o.y, o.z, q.join(","), c.iter().map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0)).collect::<Vec<_>>());
+            }
             if w.steps % every == 0 {
                 let contacts = hand_contacts_any(hand, w);
                 trace.push(TraceSample { joints: sample(hand, w), wrist: crate::math::arr(w.wrist_pose().translation), palm_cells: pad_reading(hand, hand.palm_pad, &contacts) });
@@ -279,9 +289,10 @@ fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> 
     let (_, a) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
     let mut goal = palm.translation;
     if !entry.volar {
-        // p − δ: stop so the fingertips, not the palm, meet the object. p is where the
-        // human's fingertips/palm meet the object: the human palm moved by its own standoff.
-        goal += a * (task.human_standoff_m - entry.standoff_m);
+        // p − δ, generalised: put the robot's grasp centre (palm frame: xy offset, z = δ, so
+        // the fingertips, not the palm, meet the object) where the human's grasp centre was.
+        let d = crate::math::vec3(task.human_grasp_centre_m) - crate::math::vec3(entry.grasp_centre_m);
+        goal += palm.rotation * d;
     }
     (palm, a, goal)
 }

@@ -79,6 +79,8 @@ pub struct Trial {
     pub hold: Option<Hold>,
     /// Final joint values (one per URDF joint).
     pub final_joints: Vec<f32>,
+    /// Object pose at the end of closing (before the hold test), world.
+    pub object_pose_after_close: PoseRecord,
     /// Flags.
     pub flags: Flags,
     /// Trace: joints, wrist and palm-pad cells every few steps.
@@ -121,7 +123,8 @@ pub fn believed_pose(true_pose: Pose, err: &super::spec::ObjectError) -> Pose {
     )
 }
 
-fn finish(hand: &HandModel, scene: &Scene, w: &SimWorld, spec: &TrialSpec, believed: Pose, execution: Option<Execution>, close: CloseOutcome, hold: Option<Hold>, trace: Vec<TraceSample>, contacts: Vec<HandContact>, self_contact: bool) -> Trial {
+#[allow(clippy::too_many_arguments)]
+fn finish(hand: &HandModel, scene: &Scene, w: &SimWorld, spec: &TrialSpec, believed: Pose, execution: Option<Execution>, close: CloseOutcome, hold: Option<Hold>, trace: Vec<TraceSample>, contacts: Vec<HandContact>, self_contact: bool, after_close: Pose) -> Trial {
     let obj = w.object_pose();
     let fell = obj.translation.z < -0.05 || obj.translation.length() > 5.0;
     let blow = w.has_non_finite();
@@ -144,20 +147,21 @@ fn finish(hand: &HandModel, scene: &Scene, w: &SimWorld, spec: &TrialSpec, belie
         contacts,
         hold,
         final_joints: sample(hand, w).q,
+        object_pose_after_close: after_close.into(),
         trace,
         sim_time_s: w.t,
         steps: w.steps,
     }
 }
 
-/// Runs one robot trial of `scene` with `hand`. `human_standoff_m` is the human hand's own
-/// standoff for the scene's grasp (from the human mapping; 0 for volar human grasps).
-pub fn run_trial(hand: &HandModel, scene: &Scene, spec: &TrialSpec, human_standoff_m: f32, sim: &SimParams, cp: &ControllerParams) -> Result<Trial> {
+/// Runs one robot trial of `scene` with `hand`. `human_grasp_centre_m` is the human hand's
+/// grasp centre for the scene's grasp (see [`human_grasp_centre`]).
+pub fn run_trial(hand: &HandModel, scene: &Scene, spec: &TrialSpec, human_grasp_centre_m: [f32; 3], sim: &SimParams, cp: &ControllerParams) -> Result<Trial> {
     let entry = hand.mapping.get(&scene.grasp).ok_or_else(|| Error::Usage(format!("hand '{}' has no mapping for grasp {}", hand.name, scene.grasp)))?;
     let pre = hand.preshape(&entry.preshape)?;
     let believed = believed_pose(scene.world_t_object, &spec.object_error);
     // The robot's side: built from the belief only.
-    let task = RobotTask { grasp: scene.grasp, believed_world_t_object: believed, object_t_palm: scene.object_t_palm, human_standoff_m };
+    let task = RobotTask { grasp: scene.grasp, believed_world_t_object: believed, object_t_palm: scene.object_t_palm, human_grasp_centre_m };
     let base0 = start_pose(hand, &task, entry, cp)?;
     // The world: built from the truth.
     let mut w = SimWorld::build(hand, base0, &hand.tree.expand(&pre.open), &scene.object, scene.world_t_object, &scene.fixtures, sim)?;
@@ -168,6 +172,7 @@ pub fn run_trial(hand: &HandModel, scene: &Scene, spec: &TrialSpec, human_stando
     // The grasp is evaluated where closing ended, before the hold test moves anything.
     let contacts = hand_object_contacts(hand, &w);
     let self_contact = hand_self_contacts(&w) > 0;
+    let after_close = w.object_pose();
     let hold = if spec.hold_test {
         let z0 = w.object_pose().translation.z;
         let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
@@ -182,7 +187,7 @@ pub fn run_trial(hand: &HandModel, scene: &Scene, spec: &TrialSpec, human_stando
         None
     };
     let close = exec.close.clone();
-    Ok(finish(hand, scene, &w, spec, believed, Some(exec), close, hold, trace, contacts, self_contact))
+    Ok(finish(hand, scene, &w, spec, believed, Some(exec), close, hold, trace, contacts, self_contact, after_close))
 }
 
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,
@@ -199,17 +204,24 @@ pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) ->
         w.step();
     }
     let mut self_contact = false;
+    let dbg = std::env::var("GRASPMAP_DEBUG").is_ok();
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
         self_contact |= hand_self_contacts(w) > 0;
+        if dbg && w.steps % 12 == 0 {
+            let c = crate::sim::contacts::hand_contacts_any(human, w);
+            let o = w.object_pose().translation;
+            eprintln!("t={:.2} obj=[{:.3},{:.3},{:.3}] contacts={:?}", w.t, o.x, o.y, o.z, c.iter().map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0)).collect::<Vec<_>>());
+        }
     });
     let contacts = hand_object_contacts(human, &w);
     let spec = TrialSpec { hand: human.name.clone(), scene: scene.name.clone(), object_error: Default::default(), seed: 0, hold_test: false };
-    Ok(finish(human, scene, &w, &spec, scene.world_t_object, None, close, None, vec![], contacts, self_contact))
+    let after_close = w.object_pose();
+    Ok(finish(human, scene, &w, &spec, scene.world_t_object, None, close, None, vec![], contacts, self_contact, after_close))
 }
 
-/// The human hand's own standoff for a grasp (human mapping `standoff_m`; 0 without a human).
-pub fn human_standoff(human: Option<&HandModel>, grasp: crate::grasp::GraspType) -> f32 {
-    human.and_then(|h| h.mapping.get(&grasp)).map(|m| m.standoff_m).unwrap_or(0.0)
+/// The human hand's grasp centre for a grasp (human mapping; zero without a human model).
+pub fn human_grasp_centre(human: Option<&HandModel>, grasp: crate::grasp::GraspType) -> [f32; 3] {
+    human.and_then(|h| h.mapping.get(&grasp)).map(|m| m.grasp_centre_m).unwrap_or([0.0; 3])
 }
 
 /// Human-readable summary of a trial, with VF errors against a reference when given.

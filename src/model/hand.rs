@@ -139,6 +139,9 @@ pub struct MappingEntry {
     pub volar: bool,
     /// δ: palm-to-fingertip standoff for non-volar grasps, m.
     pub standoff_m: f32,
+    /// Grasp centre in the palm frame: (x, y) from `grasp_centre_xy_m` and z = δ. A non-volar
+    /// robot grasp puts its grasp centre where the human's was (see README, "Mapped execution").
+    pub grasp_centre_m: [f32; 3],
 }
 
 /// An immutable, validated hand model (`Send + Sync`, shared across trials).
@@ -269,6 +272,8 @@ struct RawMap {
     volar: bool,
     #[serde(default)]
     standoff_m: f32,
+    #[serde(default)]
+    grasp_centre_xy_m: [f32; 2],
 }
 
 fn check_version(path: &Path, v: u32) -> Result<()> {
@@ -525,11 +530,11 @@ impl HandModel {
                     format!("unknown preshape '{}' (see preshapes.json)", m.preshape),
                 ));
             }
-            if !(m.standoff_m.is_finite() && m.standoff_m >= 0.0) {
+            if !(m.standoff_m.is_finite() && m.standoff_m >= 0.0 && m.grasp_centre_xy_m.iter().all(|v| v.is_finite())) {
                 return Err(Error::invalid(
                     &map_path,
                     el,
-                    "standoff_m must be finite and >= 0",
+                    "standoff_m must be finite and >= 0, grasp_centre_xy_m finite",
                 ));
             }
             mapping.insert(
@@ -538,6 +543,7 @@ impl HandModel {
                     preshape: m.preshape.clone(),
                     volar: m.volar,
                     standoff_m: m.standoff_m,
+                    grasp_centre_m: [m.grasp_centre_xy_m[0], m.grasp_centre_xy_m[1], m.standoff_m],
                 },
             );
         }

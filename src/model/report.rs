@@ -68,8 +68,9 @@ pub struct HandReport {
     pub fingers: Vec<FingerDims>,
     /// Tactile pads: name, link, cell count.
     pub pads: Vec<(String, String, usize)>,
-    /// Preshape names.
-    pub preshapes: Vec<String>,
+    /// Preshape names with how far each open preshape reaches beyond the palm along the palm
+    /// normal (m): the basis for a non-volar standoff δ.
+    pub preshapes: Vec<(String, f32)>,
     /// Mapping rows: grasp id → (preshape, volar, standoff m).
     pub mapping: Vec<(u8, String, bool, f32)>,
 }
@@ -192,7 +193,7 @@ impl HandReport {
                     )
                 })
                 .collect(),
-            preshapes: hand.preshapes.keys().cloned().collect(),
+            preshapes: hand.preshapes.values().map(|p| (p.name.clone(), crate::execute::robot::reach_along_normal(hand, p))).collect(),
             mapping: hand
                 .mapping
                 .iter()
@@ -274,7 +275,9 @@ impl fmt::Display for HandReport {
         for (n, l, c) in &self.pads {
             writeln!(f, "  pad '{n}' on link '{l}': {c} cells")?;
         }
-        writeln!(f, "  preshapes: {}", self.preshapes.join(", "))?;
+        for (p, r) in &self.preshapes {
+            writeln!(f, "  preshape {p}: open reach beyond the palm along its normal {:.1} mm", r * 1e3)?;
+        }
         for (g, p, v, s) in &self.mapping {
             writeln!(
                 f,
