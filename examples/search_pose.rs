@@ -10,7 +10,10 @@ use std::path::Path;
 
 fn required(g: GraspType) -> (&'static [&'static str], &'static [&'static str]) {
     match g {
-        GraspType::LargeDiameter | GraspType::SmallDiameter | GraspType::AbductedThumb | GraspType::PowerSphere => (&["palm", "thumb", "index", "middle", "ring", "little"], &[]),
+        GraspType::LargeDiameter
+        | GraspType::SmallDiameter
+        | GraspType::AbductedThumb
+        | GraspType::PowerSphere => (&["palm", "thumb", "index", "middle", "ring", "little"], &[]),
         GraspType::Pinch => (&["thumb", "index"], &["palm", "middle", "ring", "little"]),
         GraspType::PrecisionDisc => (&["thumb", "index", "middle", "ring"], &["palm"]),
     }
@@ -19,38 +22,74 @@ fn required(g: GraspType) -> (&'static [&'static str], &'static [&'static str]) 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let sim = SimParams::default();
-    let steps: Vec<f32> = std::env::var("STEPS").unwrap_or("-0.02,-0.01,0,0.01,0.02".into()).split(',').map(|s| s.parse().unwrap()).collect();
-    let zsteps: Vec<f32> = std::env::var("ZSTEPS").unwrap_or("-0.01,0,0.01".into()).split(',').map(|s| s.parse().unwrap()).collect();
+    let steps: Vec<f32> = std::env::var("STEPS")
+        .unwrap_or("-0.02,-0.01,0,0.01,0.02".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let zsteps: Vec<f32> = std::env::var("ZSTEPS")
+        .unwrap_or("-0.01,0,0.01".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
     let mut results = vec![];
     if a[1] == "human" {
         let human = HandModel::load(Path::new("hands/human")).unwrap();
         let scene0 = Scene::load(Path::new(&format!("scenes/{}.json", a[2]))).unwrap();
         let (req, forb) = required(scene0.grasp);
-        for &x in &steps { for &y in &steps { for &z in &zsteps {
-            let mut sc = scene0.clone();
-            sc.object_t_palm = scene0.object_t_palm * Pose::from_translation(Vec3::new(x, y, z));
-            let Ok(t) = run_human_reference(&human, &sc, &sim) else { continue };
-            let f = t.fingers_in_contact();
-            let score = req.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 2 - forb.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 3 - (t.flags.object_fell as i32) * 5;
-            results.push((score, x, y, z, f));
-        }}}
+        for &x in &steps {
+            for &y in &steps {
+                for &z in &zsteps {
+                    let mut sc = scene0.clone();
+                    sc.object_t_palm =
+                        scene0.object_t_palm * Pose::from_translation(Vec3::new(x, y, z));
+                    let Ok(t) = run_human_reference(&human, &sc, &sim) else {
+                        continue;
+                    };
+                    let f = t.fingers_in_contact();
+                    let score = req.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 2
+                        - forb.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 3
+                        - (t.flags.object_fell as i32) * 5;
+                    results.push((score, x, y, z, f));
+                }
+            }
+        }
     } else {
         let mut hand = HandModel::load(&Path::new("hands").join(&a[2])).unwrap();
         let human = HandModel::load(Path::new("hands/human")).unwrap();
         let sc = Scene::load(Path::new(&format!("scenes/{}.json", a[3]))).unwrap();
         let hc = graspmap::execute::trial::human_grasp_centre(Some(&human), sc.grasp);
         let base = hand.mapping[&sc.grasp].grasp_centre_m;
-        for &x in &steps { for &y in &steps { for &z in &zsteps {
-            let e = hand.mapping.get_mut(&sc.grasp).unwrap();
-            e.grasp_centre_m = [base[0] + x, base[1] + y, base[2] + z];
-            let spec = TrialSpec { hand: hand.name.clone(), scene: sc.name.clone(), object_error: Default::default(), seed: 0, hold_test: true };
-            let Ok(t) = run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default()) else { continue };
-            let f = t.fingers_in_contact();
-            let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
-            let score = f.len() as i32 + if held { 4 } else { 0 };
-            results.push((score, base[0] + x, base[1] + y, base[2] + z, f));
-        }}}
+        for &x in &steps {
+            for &y in &steps {
+                for &z in &zsteps {
+                    let e = hand.mapping.get_mut(&sc.grasp).unwrap();
+                    e.grasp_centre_m = [base[0] + x, base[1] + y, base[2] + z];
+                    let spec = TrialSpec {
+                        hand: hand.name.clone(),
+                        scene: sc.name.clone(),
+                        object_error: Default::default(),
+                        seed: 0,
+                        hold_test: true,
+                    };
+                    let Ok(t) =
+                        run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default())
+                    else {
+                        continue;
+                    };
+                    let f = t.fingers_in_contact();
+                    let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
+                    let score = f.len() as i32 + if held { 4 } else { 0 };
+                    results.push((score, base[0] + x, base[1] + y, base[2] + z, f));
+                }
+            }
+        }
     }
     results.sort_by(|p, q| q.0.cmp(&p.0));
-    for r in results.iter().take(12) { println!("score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}", r.0, r.1, r.2, r.3, r.4); }
+    for r in results.iter().take(12) {
+        println!(
+            "score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}",
+            r.0, r.1, r.2, r.3, r.4
+        );
+    }
 }

@@ -250,42 +250,87 @@ pub fn run(cli: Cli) -> Result<i32> {
             println!("demo: {} files validated, {} failures", paths.len(), failed);
             Ok(if failed > 0 { 1 } else { 0 })
         }
-        Command::Run { scene, hand, object_error, seed, no_hold, out, json } => {
+        Command::Run {
+            scene,
+            hand,
+            object_error,
+            seed,
+            no_hold,
+            out,
+            json,
+        } => {
             let err = crate::execute::ObjectError::parse(object_error).map_err(Error::Usage)?;
             let sc = Scene::load(scene)?;
             let hand = HandModel::load(&resolve_hand_dir(&cli.hands_dir, hand)?)?;
             let human_dir = cli.hands_dir.join("human");
-            let human = if human_dir.join("hand.json").is_file() { Some(HandModel::load(&human_dir)?) } else { None };
+            let human = if human_dir.join("hand.json").is_file() {
+                Some(HandModel::load(&human_dir)?)
+            } else {
+                None
+            };
             let sim = SimParams::default();
             let cp = crate::execute::ControllerParams::default();
             let is_human = hand.name == "human";
             let trial = if is_human {
                 crate::execute::run_human_reference(&hand, &sc, &sim)?
             } else {
-                let spec = crate::execute::TrialSpec { hand: hand.name.clone(), scene: sc.name.clone(), object_error: err, seed: *seed, hold_test: !no_hold };
-                crate::execute::run_trial(&hand, &sc, &spec, crate::execute::trial::human_grasp_centre(human.as_ref(), sc.grasp), &sim, &cp)?
+                let spec = crate::execute::TrialSpec {
+                    hand: hand.name.clone(),
+                    scene: sc.name.clone(),
+                    object_error: err,
+                    seed: *seed,
+                    hold_test: !no_hold,
+                };
+                crate::execute::run_trial(
+                    &hand,
+                    &sc,
+                    &spec,
+                    crate::execute::trial::human_grasp_centre(human.as_ref(), sc.grasp),
+                    &sim,
+                    &cp,
+                )?
             };
             let reference = match (&human, is_human) {
                 (Some(h), false) => Some(crate::execute::run_human_reference(h, &sc, &sim)?),
                 _ => None,
             };
             if let Some(dir) = out {
-                std::fs::create_dir_all(dir).map_err(|e| Error::Io { path: dir.clone(), err: e })?;
+                std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+                    path: dir.clone(),
+                    err: e,
+                })?;
                 let write = |name: &str, v: String| {
                     let p = dir.join(name);
                     std::fs::write(&p, v).map_err(|e| Error::Io { path: p, err: e })
                 };
-                write("trial.json", serde_json::to_string_pretty(&trial).map_err(|e| Error::Sim(e.to_string()))?)?;
+                write(
+                    "trial.json",
+                    serde_json::to_string_pretty(&trial).map_err(|e| Error::Sim(e.to_string()))?,
+                )?;
                 if let Some(e) = &trial.execution {
-                    write("plan.json", serde_json::to_string_pretty(&crate::execute::plan::plan_of(&hand, e)).map_err(|e| Error::Sim(e.to_string()))?)?;
+                    write(
+                        "plan.json",
+                        serde_json::to_string_pretty(&crate::execute::plan::plan_of(&hand, e))
+                            .map_err(|e| Error::Sim(e.to_string()))?,
+                    )?;
                 }
             }
             if *json {
-                println!("{}", serde_json::to_string_pretty(&trial).map_err(|e| Error::Sim(e.to_string()))?);
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&trial).map_err(|e| Error::Sim(e.to_string()))?
+                );
             } else {
-                print!("{}", crate::execute::trial::describe(&trial, reference.as_ref()));
+                print!(
+                    "{}",
+                    crate::execute::trial::describe(&trial, reference.as_ref())
+                );
             }
-            Ok(if trial.flags.blow_up || trial.flags.self_contact { 1 } else { 0 })
+            Ok(if trial.flags.blow_up || trial.flags.self_contact {
+                1
+            } else {
+                0
+            })
         }
         Command::Vf {
             contacts,

@@ -21,7 +21,7 @@ obj("table", 20.0, [box(1.0, 1.0, 0.04, (0, 0, -0.02))], 0.6, "Table top 1 x 1 m
 obj("large_cylinder", 0.30, [cyl(0.033, 0.115, (0, 0, 0.0575))], 0.8, "Large Diameter object: a drinks can, diameter 66 mm, height 115 mm, 0.30 kg (half full).")
 obj("small_cylinder", 0.08, [cyl(0.0125, 0.110, (0, 0, 0.055))], 0.8, "Small Diameter object: a handle/rod, diameter 25 mm, length 110 mm, 0.08 kg, standing upright.")
 obj("medium_cylinder", 0.10, [cyl(0.0175, 0.100, (0, 0, 0.05))], 0.8, "Abducted Thumb object: a thick marker / small spray can, diameter 35 mm, height 100 mm, 0.10 kg.")
-obj("small_block", 0.20, [box(0.015, 0.060, 0.040, (0, 0, 0.020))], 0.8, "Pinch object: a thin block 60 x 15 x 40 mm (a small cassette or eraser standing on edge), 0.20 kg; pinched across its 15 mm.")
+obj("small_block", 0.20, [box(0.015, 0.050, 0.060, (0, 0, 0.030))], 0.8, "Pinch object: a thin block 15 x 50 x 60 mm (a small cassette or eraser standing on edge), 0.20 kg; pinched across its 15 mm.")
 obj("ball", 0.12, [sph(0.040, (0, 0, 0.040))], 0.8, "Power Sphere object: a ball, diameter 80 mm, 0.12 kg. Rests on ball_stand.")
 obj("disc", 0.20, [cyl(0.045, 0.015, (0, 0, 0.0075))], 0.8, "Precision Disc object: a lid, diameter 90 mm, 15 mm thick, 0.20 kg (a ceramic lid). Rests on disc_stand so fingertips reach the rim.")
 obj("ball_stand", 0.2, [cyl(0.020, 0.030, (0, 0, 0.015))], 0.8, "Fixture: a post of diameter 40 mm, 30 mm tall, that keeps the ball from rolling.")

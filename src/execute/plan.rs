@@ -52,7 +52,12 @@ pub fn plan_of(hand: &crate::model::HandModel, e: &Execution) -> ExecutedPlan {
             .map(|p| {
                 p.close
                     .iter()
-                    .map(|c| CloseCommandOut { joint: hand.tree.joint_ref(c.joint).name.clone(), target_rad: c.target, velocity_rad_s: c.velocity, stall_torque_nm: c.stall_torque })
+                    .map(|c| CloseCommandOut {
+                        joint: hand.tree.joint_ref(c.joint).name.clone(),
+                        target_rad: c.target,
+                        velocity_rad_s: c.velocity,
+                        stall_torque_nm: c.stall_torque,
+                    })
                     .collect()
             })
             .unwrap_or_default(),

@@ -43,7 +43,8 @@ pub struct RobotTask {
 pub struct ControllerParams {
     /// Approach starts this far before the goal along a, m (default: 0.10).
     pub approach_distance_m: f32,
-    /// Volar approach continues this far past the goal before giving up, m (default: 0.04).
+    /// Volar approach continues this far past the goal before giving up, m (default: 0.08, more
+    /// than the 5 cm pose errors of the experiments so a contact is always sought).
     pub overshoot_m: f32,
     /// Approach and retreat speed, m/s (default: 0.15).
     pub speed_m_s: f32,
@@ -67,7 +68,7 @@ impl Default for ControllerParams {
     fn default() -> Self {
         ControllerParams {
             approach_distance_m: 0.10,
-            overshoot_m: 0.04,
+            overshoot_m: 0.08,
             speed_m_s: 0.15,
             alpha0: 0.5,
             max_replans: 8,
@@ -103,7 +104,12 @@ pub struct TraceSample {
 impl<'a> RobotIo<'a> {
     /// Wraps a world for the controller.
     pub fn new(hand: &'a HandModel, w: &'a mut SimWorld, trace_every: usize) -> Self {
-        RobotIo { hand, w, trace: Vec::new(), trace_every: trace_every.max(1) }
+        RobotIo {
+            hand,
+            w,
+            trace: Vec::new(),
+            trace_every: trace_every.max(1),
+        }
     }
     /// Simulated time, s.
     pub fn t(&self) -> f32 {
@@ -149,13 +155,31 @@ impl<'a> RobotIo<'a> {
         let out = close(hand, self.w, pre, params, |w| {
             if dbg && w.steps % 24 == 0 {
                 let c = crate::sim::contacts::hand_contacts_any(hand, w);
-                let q: Vec<String> = sample(hand, w).q.iter().map(|x| format!("{x:.2}")).collect();
+                let q: Vec<String> = sample(hand, w)
+                    .q
+                    .iter()
+                    .map(|x| format!("{x:.2}"))
+                    .collect();
                 let o = w.object_pose().translation;
-                eprintln!("t={:.2} obj=[{:.3},{:.3},{:.3}] q={} contacts={:?}", w.t, o.x, o.y, o.z, q.join(","), c.iter().map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0)).collect::<Vec<_>>());
+                eprintln!(
+                    "t={:.2} obj=[{:.3},{:.3},{:.3}] q={} contacts={:?}",
+                    w.t,
+                    o.x,
+                    o.y,
+                    o.z,
+                    q.join(","),
+                    c.iter()
+                        .map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0))
+                        .collect::<Vec<_>>()
+                );
             }
             if w.steps % every == 0 {
                 let contacts = hand_contacts_any(hand, w);
-                trace.push(TraceSample { joints: sample(hand, w), wrist: crate::math::arr(w.wrist_pose().translation), palm_cells: pad_reading(hand, hand.palm_pad, &contacts) });
+                trace.push(TraceSample {
+                    joints: sample(hand, w),
+                    wrist: crate::math::arr(w.wrist_pose().translation),
+                    palm_cells: pad_reading(hand, hand.palm_pad, &contacts),
+                });
             }
         });
         self.trace = trace;
@@ -274,14 +298,27 @@ pub fn approach_for(palm_normal_world: Vec3, side_angle_deg: f32) -> (Approach, 
 
 fn waypoint(kind: &str, p: Pose, t: f32) -> Waypoint {
     let q = p.rotation;
-    Waypoint { kind: kind.into(), position: crate::math::arr(p.translation), orientation_xyzw: [q.x, q.y, q.z, q.w], t }
+    Waypoint {
+        kind: kind.into(),
+        position: crate::math::arr(p.translation),
+        orientation_xyzw: [q.x, q.y, q.z, q.w],
+        t,
+    }
 }
 
 /// The hand's start pose for a task (palm at the approach start of the first approach).
-pub fn start_pose(hand: &HandModel, task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> Result<Pose> {
+pub fn start_pose(
+    hand: &HandModel,
+    task: &RobotTask,
+    entry: &MappingEntry,
+    cp: &ControllerParams,
+) -> Result<Pose> {
     let (palm0, a, goal) = plan_frame(task, entry, cp);
     let back = cp.approach_distance_m + reach_along_normal(hand, hand.preshape(&entry.preshape)?);
-    Ok(palm_pose_to_base(hand, Pose::from_parts(goal - a * back, palm0.rotation)))
+    Ok(palm_pose_to_base(
+        hand,
+        Pose::from_parts(goal - a * back, palm0.rotation),
+    ))
 }
 
 fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> (Pose, Vec3, Vec3) {
@@ -291,7 +328,8 @@ fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> 
     if !entry.volar {
         // p − δ, generalised: put the robot's grasp centre (palm frame: xy offset, z = δ, so
         // the fingertips, not the palm, meet the object) where the human's grasp centre was.
-        let d = crate::math::vec3(task.human_grasp_centre_m) - crate::math::vec3(entry.grasp_centre_m);
+        let d =
+            crate::math::vec3(task.human_grasp_centre_m) - crate::math::vec3(entry.grasp_centre_m);
         goal += palm.rotation * d;
     }
     (palm, a, goal)
@@ -299,8 +337,19 @@ fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> 
 
 /// Runs Algorithm 1 (SPEC §3) on the robot interface. The world must have been built with the
 /// hand at [`start_pose`] in the preshape's open configuration.
-pub fn execute(hand: &HandModel, task: &RobotTask, io: &mut RobotIo, sim: &SimParams, cp: &ControllerParams) -> Result<Execution> {
-    let entry = hand.mapping.get(&task.grasp).ok_or_else(|| Error::Usage(format!("hand '{}' has no mapping for grasp {}", hand.name, task.grasp)))?;
+pub fn execute(
+    hand: &HandModel,
+    task: &RobotTask,
+    io: &mut RobotIo,
+    sim: &SimParams,
+    cp: &ControllerParams,
+) -> Result<Execution> {
+    let entry = hand.mapping.get(&task.grasp).ok_or_else(|| {
+        Error::Usage(format!(
+            "hand '{}' has no mapping for grasp {}",
+            hand.name, task.grasp
+        ))
+    })?;
     let pre = hand.preshape(&entry.preshape)?;
     let (palm, a, mut goal) = plan_frame(task, entry, cp);
     let (approach, _) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
@@ -328,7 +377,12 @@ pub fn execute(hand: &HandModel, task: &RobotTask, io: &mut RobotIo, sim: &SimPa
     let mut pos = start;
     loop {
         // Approach along a from the current start towards the goal (volar: until a touch).
-        let end = goal + if entry.volar { a * cp.overshoot_m } else { Vec3::ZERO };
+        let end = goal
+            + if entry.volar {
+                a * cp.overshoot_m
+            } else {
+                Vec3::ZERO
+            };
         let total = (end - pos).dot(a).max(0.0);
         let n = (total / step_len).ceil() as usize;
         let mut touch: Option<Touch> = None;
@@ -346,13 +400,32 @@ pub fn execute(hand: &HandModel, task: &RobotTask, io: &mut RobotIo, sim: &SimPa
             let best = touches
                 .iter()
                 .filter(|c| c.force_n >= threshold)
-                .max_by(|x, y| (x.link == *palm_pad_link).cmp(&(y.link == *palm_pad_link)).then(x.force_n.total_cmp(&y.force_n)));
+                .max_by(|x, y| {
+                    (x.link == *palm_pad_link)
+                        .cmp(&(y.link == *palm_pad_link))
+                        .then(x.force_n.total_cmp(&y.force_n))
+                });
             if let Some(c) = best {
-                touch = Some(Touch { t: io.t(), link: c.link.clone(), finger: c.finger.clone(), point: c.point, force_n: c.force_n, palm: c.link == *palm_pad_link });
+                touch = Some(Touch {
+                    t: io.t(),
+                    link: c.link.clone(),
+                    finger: c.finger.clone(),
+                    point: c.point,
+                    force_n: c.force_n,
+                    palm: c.link == *palm_pad_link,
+                });
                 break;
             }
         }
-        waypoints.push(waypoint(if touch.is_some() { "contact" } else { "approach" }, at(pos), io.t()));
+        waypoints.push(waypoint(
+            if touch.is_some() {
+                "contact"
+            } else {
+                "approach"
+            },
+            at(pos),
+            io.t(),
+        ));
         let Some(t) = touch else { break };
         if first_touch.is_none() {
             first_touch = Some(t.clone());
@@ -378,7 +451,12 @@ pub fn execute(hand: &HandModel, task: &RobotTask, io: &mut RobotIo, sim: &SimPa
             io.step_to(palm_pose_to_base(hand, at(pos)));
         }
         waypoints.push(waypoint("retreat", at(pos), io.t()));
-        replans.push(Replan { touch: t, alpha, goal_before: crate::math::arr(goal), goal_after: crate::math::arr(new_goal) });
+        replans.push(Replan {
+            touch: t,
+            alpha,
+            goal_before: crate::math::arr(goal),
+            goal_after: crate::math::arr(new_goal),
+        });
         goal = new_goal;
         alpha *= alpha;
     }
@@ -395,16 +473,29 @@ pub fn execute(hand: &HandModel, task: &RobotTask, io: &mut RobotIo, sim: &SimPa
         palm_contact_on_approach: palm_contact,
         close,
         waypoints,
-        preshape_joints: pre.open.iter().map(|(j, v)| (hand.tree.joint_ref(*j).name.clone(), *v)).collect(),
+        preshape_joints: pre
+            .open
+            .iter()
+            .map(|(j, v)| (hand.tree.joint_ref(*j).name.clone(), *v))
+            .collect(),
     })
 }
 
 /// Hold test: lift the wrist by `lift_m` and dwell; the caller measures the object.
-pub fn lift(hand: &HandModel, io: &mut RobotIo, cp: &ControllerParams, sim: &SimParams, waypoints: &mut Vec<Waypoint>) {
+pub fn lift(
+    hand: &HandModel,
+    io: &mut RobotIo,
+    cp: &ControllerParams,
+    sim: &SimParams,
+    waypoints: &mut Vec<Waypoint>,
+) {
     let base0 = io.wrist();
     let n = (cp.lift_m / (cp.lift_speed_m_s * sim.dt)).ceil().max(1.0) as usize;
     for k in 1..=n {
-        let p = Pose::from_parts(base0.translation + Vec3::Z * (cp.lift_m * k as f32 / n as f32), base0.rotation);
+        let p = Pose::from_parts(
+            base0.translation + Vec3::Z * (cp.lift_m * k as f32 / n as f32),
+            base0.rotation,
+        );
         io.step_to(p);
     }
     let top = io.wrist();

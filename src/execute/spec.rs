@@ -18,7 +18,11 @@ pub struct ObjectError {
 
 impl ObjectError {
     /// No error (perfect data).
-    pub const NONE: ObjectError = ObjectError { rho_m: 0.0, beta_rad: 0.0, yaw_rad: 0.0 };
+    pub const NONE: ObjectError = ObjectError {
+        rho_m: 0.0,
+        beta_rad: 0.0,
+        yaw_rad: 0.0,
+    };
 
     /// Parses `5cm@60deg`, `0.05@1.047`, `50mm@60deg`, `0`; units: m (default), cm, mm; deg or rad (default).
     pub fn parse(s: &str) -> Result<ObjectError, String> {
@@ -26,27 +30,44 @@ impl ObjectError {
         if s == "0" || s.eq_ignore_ascii_case("none") {
             return Ok(ObjectError::NONE);
         }
-        let (r, b) = s.split_once('@').ok_or_else(|| format!("object error '{s}': expected RHO@BETA, e.g. 5cm@60deg"))?;
+        let (r, b) = s
+            .split_once('@')
+            .ok_or_else(|| format!("object error '{s}': expected RHO@BETA, e.g. 5cm@60deg"))?;
         let num = |t: &str, units: &[(&str, f64)]| -> Result<f64, String> {
             let t = t.trim();
             for (u, k) in units {
                 if let Some(v) = t.strip_suffix(u) {
-                    return v.trim().parse::<f64>().map(|x| x * k).map_err(|_| format!("object error '{s}': bad number '{v}'"));
+                    return v
+                        .trim()
+                        .parse::<f64>()
+                        .map(|x| x * k)
+                        .map_err(|_| format!("object error '{s}': bad number '{v}'"));
                 }
             }
-            t.parse::<f64>().map_err(|_| format!("object error '{s}': bad number '{t}'"))
+            t.parse::<f64>()
+                .map_err(|_| format!("object error '{s}': bad number '{t}'"))
         };
         let rho = num(r, &[("mm", 1e-3), ("cm", 1e-2), ("m", 1.0)])?;
         let beta = num(b, &[("deg", std::f64::consts::PI / 180.0), ("rad", 1.0)])?;
         if !rho.is_finite() || !beta.is_finite() || rho < 0.0 {
-            return Err(format!("object error '{s}': rho must be finite and >= 0, beta finite"));
+            return Err(format!(
+                "object error '{s}': rho must be finite and >= 0, beta finite"
+            ));
         }
-        Ok(ObjectError { rho_m: rho, beta_rad: beta, yaw_rad: 0.0 })
+        Ok(ObjectError {
+            rho_m: rho,
+            beta_rad: beta,
+            yaw_rad: 0.0,
+        })
     }
 
     /// The world-frame offset ρ[cos β, sin β, 0], m.
     pub fn offset(&self) -> [f64; 3] {
-        [self.rho_m * self.beta_rad.cos(), self.rho_m * self.beta_rad.sin(), 0.0]
+        [
+            self.rho_m * self.beta_rad.cos(),
+            self.rho_m * self.beta_rad.sin(),
+            0.0,
+        ]
     }
 }
 

@@ -3,7 +3,9 @@
 //! Also the human reference grasp: the human hand placed at p_h→o on the true pose, closing
 //! its preshape until stall.
 
-use super::robot::{execute, lift, start_pose, ControllerParams, Execution, RobotIo, RobotTask, TraceSample};
+use super::robot::{
+    execute, lift, start_pose, ControllerParams, Execution, RobotIo, RobotTask, TraceSample,
+};
 use super::spec::TrialSpec;
 use crate::error::{Error, Result};
 use crate::math::{arr, Pose, Quat, Vec3};
@@ -26,7 +28,10 @@ pub struct PoseRecord {
 impl From<Pose> for PoseRecord {
     fn from(p: Pose) -> Self {
         let q = p.rotation;
-        PoseRecord { xyz: arr(p.translation), xyzw: [q.x, q.y, q.z, q.w] }
+        PoseRecord {
+            xyz: arr(p.translation),
+            xyzw: [q.x, q.y, q.z, q.w],
+        }
     }
 }
 
@@ -94,7 +99,13 @@ pub struct Trial {
 impl Trial {
     /// Real fingers with at least one contact, sorted.
     pub fn fingers_in_contact(&self) -> Vec<String> {
-        let mut v: Vec<String> = self.contact_set.fingers.iter().filter(|f| !f.contacts.is_empty()).map(|f| f.finger.clone()).collect();
+        let mut v: Vec<String> = self
+            .contact_set
+            .fingers
+            .iter()
+            .filter(|f| !f.contacts.is_empty())
+            .map(|f| f.finger.clone())
+            .collect();
         v.sort();
         v
     }
@@ -103,15 +114,32 @@ impl Trial {
 /// Groups contacts by real finger in the object frame `world_t_object` (the TRUE pose).
 pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: Pose) -> ContactSet {
     let inv = world_t_object.inverse();
-    let mut fingers: Vec<FingerContacts> = hand.fingers.iter().map(|f| FingerContacts { finger: f.name.clone(), contacts: vec![] }).collect();
+    let mut fingers: Vec<FingerContacts> = hand
+        .fingers
+        .iter()
+        .map(|f| FingerContacts {
+            finger: f.name.clone(),
+            contacts: vec![],
+        })
+        .collect();
     for c in contacts.iter().filter(|c| c.force_n > 0.0) {
-        let Some(i) = fingers.iter().position(|f| f.finger == c.finger) else { continue };
+        let Some(i) = fingers.iter().position(|f| f.finger == c.finger) else {
+            continue;
+        };
         let p = inv.transform_point(crate::math::vec3(c.point));
         let n = inv.rotation * crate::math::vec3(c.normal);
-        fingers[i].contacts.push(Contact { position: [p.x as f64, p.y as f64, p.z as f64], normal: [n.x as f64, n.y as f64, n.z as f64], force: Some(c.force_n as f64) });
+        fingers[i].contacts.push(Contact {
+            position: [p.x as f64, p.y as f64, p.z as f64],
+            normal: [n.x as f64, n.y as f64, n.z as f64],
+            force: Some(c.force_n as f64),
+        });
     }
     fingers.retain(|f| !f.contacts.is_empty());
-    ContactSet { version: 1, frame: "object frame of the true object pose, m".into(), fingers }
+    ContactSet {
+        version: 1,
+        frame: "object frame of the true object pose, m".into(),
+        fingers,
+    }
 }
 
 /// The believed object pose for an error: translation offset and yaw about the object origin.
@@ -124,7 +152,20 @@ pub fn believed_pose(true_pose: Pose, err: &super::spec::ObjectError) -> Pose {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn finish(hand: &HandModel, scene: &Scene, w: &SimWorld, spec: &TrialSpec, believed: Pose, execution: Option<Execution>, close: CloseOutcome, hold: Option<Hold>, trace: Vec<TraceSample>, contacts: Vec<HandContact>, self_contact: bool, after_close: Pose) -> Trial {
+fn finish(
+    hand: &HandModel,
+    scene: &Scene,
+    w: &SimWorld,
+    spec: &TrialSpec,
+    believed: Pose,
+    execution: Option<Execution>,
+    close: CloseOutcome,
+    hold: Option<Hold>,
+    trace: Vec<TraceSample>,
+    contacts: Vec<HandContact>,
+    self_contact: bool,
+    after_close: Pose,
+) -> Trial {
     let obj = w.object_pose();
     let fell = obj.translation.z < -0.05 || obj.translation.length() > 5.0;
     let blow = w.has_non_finite();
@@ -135,7 +176,10 @@ fn finish(hand: &HandModel, scene: &Scene, w: &SimWorld, spec: &TrialSpec, belie
         true_object_pose: scene.world_t_object.into(),
         believed_object_pose: believed.into(),
         flags: Flags {
-            replan_bound_hit: execution.as_ref().map(|e| e.replan_bound_hit).unwrap_or(false),
+            replan_bound_hit: execution
+                .as_ref()
+                .map(|e| e.replan_bound_hit)
+                .unwrap_or(false),
             blow_up: blow,
             object_fell: fell,
             no_contact: cs.fingers.is_empty(),
@@ -156,15 +200,63 @@ fn finish(hand: &HandModel, scene: &Scene, w: &SimWorld, spec: &TrialSpec, belie
 
 /// Runs one robot trial of `scene` with `hand`. `human_grasp_centre_m` is the human hand's
 /// grasp centre for the scene's grasp (see [`human_grasp_centre`]).
-pub fn run_trial(hand: &HandModel, scene: &Scene, spec: &TrialSpec, human_grasp_centre_m: [f32; 3], sim: &SimParams, cp: &ControllerParams) -> Result<Trial> {
-    let entry = hand.mapping.get(&scene.grasp).ok_or_else(|| Error::Usage(format!("hand '{}' has no mapping for grasp {}", hand.name, scene.grasp)))?;
+pub fn run_trial(
+    hand: &HandModel,
+    scene: &Scene,
+    spec: &TrialSpec,
+    human_grasp_centre_m: [f32; 3],
+    sim: &SimParams,
+    cp: &ControllerParams,
+) -> Result<Trial> {
+    guard(|| run_trial_inner(hand, scene, spec, human_grasp_centre_m, sim, cp))
+}
+
+/// Last line of defence: a panic inside the physics engine becomes an error for this trial.
+fn guard<T>(f: impl FnOnce() -> Result<T>) -> Result<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        let msg = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        Err(Error::Sim(format!("the physics engine panicked: {msg}")))
+    })
+}
+
+fn run_trial_inner(
+    hand: &HandModel,
+    scene: &Scene,
+    spec: &TrialSpec,
+    human_grasp_centre_m: [f32; 3],
+    sim: &SimParams,
+    cp: &ControllerParams,
+) -> Result<Trial> {
+    let entry = hand.mapping.get(&scene.grasp).ok_or_else(|| {
+        Error::Usage(format!(
+            "hand '{}' has no mapping for grasp {}",
+            hand.name, scene.grasp
+        ))
+    })?;
     let pre = hand.preshape(&entry.preshape)?;
     let believed = believed_pose(scene.world_t_object, &spec.object_error);
     // The robot's side: built from the belief only.
-    let task = RobotTask { grasp: scene.grasp, believed_world_t_object: believed, object_t_palm: scene.object_t_palm, human_grasp_centre_m };
+    let task = RobotTask {
+        grasp: scene.grasp,
+        believed_world_t_object: believed,
+        object_t_palm: scene.object_t_palm,
+        human_grasp_centre_m,
+    };
     let base0 = start_pose(hand, &task, entry, cp)?;
     // The world: built from the truth.
-    let mut w = SimWorld::build(hand, base0, &hand.tree.expand(&pre.open), &scene.object, scene.world_t_object, &scene.fixtures, sim)?;
+    let mut w = SimWorld::build(
+        hand,
+        base0,
+        &hand.tree.expand(&pre.open),
+        &scene.object,
+        scene.world_t_object,
+        &scene.fixtures,
+        sim,
+    )?;
     let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
     let mut exec = execute(hand, &task, &mut io, sim, cp)?;
     let mut trace = std::mem::take(&mut io.trace);
@@ -182,22 +274,56 @@ pub fn run_trial(hand: &HandModel, scene: &Scene, spec: &TrialSpec, human_grasp_
         drop(io);
         let rise = w.object_pose().translation.z - z0;
         let touched = !hand_object_contacts(hand, &w).is_empty();
-        Some(Hold { lifted_m: cp.lift_m, object_rise_m: rise, held: touched && rise >= 0.8 * cp.lift_m })
+        Some(Hold {
+            lifted_m: cp.lift_m,
+            object_rise_m: rise,
+            held: touched && rise >= 0.8 * cp.lift_m,
+        })
     } else {
         None
     };
     let close = exec.close.clone();
-    Ok(finish(hand, scene, &w, spec, believed, Some(exec), close, hold, trace, contacts, self_contact, after_close))
+    Ok(finish(
+        hand,
+        scene,
+        &w,
+        spec,
+        believed,
+        Some(exec),
+        close,
+        hold,
+        trace,
+        contacts,
+        self_contact,
+        after_close,
+    ))
 }
 
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,
 /// preshape mapping[G_h] closed until stall. Deterministic.
 pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
-    let entry = human.mapping.get(&scene.grasp).ok_or_else(|| Error::Usage(format!("hand '{}' has no mapping for grasp {}", human.name, scene.grasp)))?;
+    guard(|| run_human_reference_inner(human, scene, sim))
+}
+
+fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
+    let entry = human.mapping.get(&scene.grasp).ok_or_else(|| {
+        Error::Usage(format!(
+            "hand '{}' has no mapping for grasp {}",
+            human.name, scene.grasp
+        ))
+    })?;
     let pre = human.preshape(&entry.preshape)?;
     let world_t_palm = scene.world_t_object * scene.object_t_palm;
     let base = world_t_palm * human.base_t_palm().inverse();
-    let mut w = SimWorld::build(human, base, &human.tree.expand(&pre.open), &scene.object, scene.world_t_object, &scene.fixtures, sim)?;
+    let mut w = SimWorld::build(
+        human,
+        base,
+        &human.tree.expand(&pre.open),
+        &scene.object,
+        scene.world_t_object,
+        &scene.fixtures,
+        sim,
+    )?;
     hold_open(human, &mut w, pre);
     for _ in 0..(sim.settle_s / sim.dt).round() as usize {
         w.drive_wrist(base);
@@ -210,18 +336,49 @@ pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) ->
         if dbg && w.steps % 12 == 0 {
             let c = crate::sim::contacts::hand_contacts_any(human, w);
             let o = w.object_pose().translation;
-            eprintln!("t={:.2} obj=[{:.3},{:.3},{:.3}] contacts={:?}", w.t, o.x, o.y, o.z, c.iter().map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0)).collect::<Vec<_>>());
+            eprintln!(
+                "t={:.2} obj=[{:.3},{:.3},{:.3}] contacts={:?}",
+                w.t,
+                o.x,
+                o.y,
+                o.z,
+                c.iter()
+                    .map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0))
+                    .collect::<Vec<_>>()
+            );
         }
     });
     let contacts = hand_object_contacts(human, &w);
-    let spec = TrialSpec { hand: human.name.clone(), scene: scene.name.clone(), object_error: Default::default(), seed: 0, hold_test: false };
+    let spec = TrialSpec {
+        hand: human.name.clone(),
+        scene: scene.name.clone(),
+        object_error: Default::default(),
+        seed: 0,
+        hold_test: false,
+    };
     let after_close = w.object_pose();
-    Ok(finish(human, scene, &w, &spec, scene.world_t_object, None, close, None, vec![], contacts, self_contact, after_close))
+    Ok(finish(
+        human,
+        scene,
+        &w,
+        &spec,
+        scene.world_t_object,
+        None,
+        close,
+        None,
+        vec![],
+        contacts,
+        self_contact,
+        after_close,
+    ))
 }
 
 /// The human hand's grasp centre for a grasp (human mapping; zero without a human model).
 pub fn human_grasp_centre(human: Option<&HandModel>, grasp: crate::grasp::GraspType) -> [f32; 3] {
-    human.and_then(|h| h.mapping.get(&grasp)).map(|m| m.grasp_centre_m).unwrap_or([0.0; 3])
+    human
+        .and_then(|h| h.mapping.get(&grasp))
+        .map(|m| m.grasp_centre_m)
+        .unwrap_or([0.0; 3])
 }
 
 /// Human-readable summary of a trial, with VF errors against a reference when given.
@@ -229,45 +386,126 @@ pub fn describe(t: &Trial, reference: Option<&Trial>) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let e = &t.spec.object_error;
-    let _ = writeln!(s, "trial: hand {} scene {} grasp {} object error {:.0} mm @ {:.0} deg, seed {}", t.spec.hand, t.spec.scene, t.grasp, e.rho_m * 1e3, e.beta_rad.to_degrees(), t.spec.seed);
+    let _ = writeln!(
+        s,
+        "trial: hand {} scene {} grasp {} object error {:.0} mm @ {:.0} deg, seed {}",
+        t.spec.hand,
+        t.spec.scene,
+        t.grasp,
+        e.rho_m * 1e3,
+        e.beta_rad.to_degrees(),
+        t.spec.seed
+    );
     if let Some(x) = &t.execution {
-        let _ = writeln!(s, "  preshape {} ({}), {:?} approach along [{:.2}, {:.2}, {:.2}]", x.preshape, if x.volar { "volar" } else { "non-volar" }, x.approach, x.approach_vector[0], x.approach_vector[1], x.approach_vector[2]);
+        let _ = writeln!(
+            s,
+            "  preshape {} ({}), {:?} approach along [{:.2}, {:.2}, {:.2}]",
+            x.preshape,
+            if x.volar { "volar" } else { "non-volar" },
+            x.approach,
+            x.approach_vector[0],
+            x.approach_vector[1],
+            x.approach_vector[2]
+        );
         match &x.first_touch {
             Some(f) => {
-                let _ = writeln!(s, "  first contact: {} ({}) at t = {:.2} s, {:.2} N", f.link, f.finger, f.t, f.force_n);
+                let _ = writeln!(
+                    s,
+                    "  first contact: {} ({}) at t = {:.2} s, {:.2} N",
+                    f.link, f.finger, f.t, f.force_n
+                );
             }
             None => {
-                let _ = writeln!(s, "  first contact: none during the approach{}", if x.volar { "" } else { " (non-volar: no feedback)" });
+                let _ = writeln!(
+                    s,
+                    "  first contact: none during the approach{}",
+                    if x.volar {
+                        ""
+                    } else {
+                        " (non-volar: no feedback)"
+                    }
+                );
             }
         }
-        let _ = writeln!(s, "  replans: {}{}", x.replans.len(), if x.replan_bound_hit { " (bound hit: closed anyway)" } else { "" });
+        let _ = writeln!(
+            s,
+            "  replans: {}{}",
+            x.replans.len(),
+            if x.replan_bound_hit {
+                " (bound hit: closed anyway)"
+            } else {
+                ""
+            }
+        );
         for r in &x.replans {
             let _ = writeln!(s, "    {} touched at t = {:.2} s; alpha {:.3}; goal [{:.1}, {:.1}, {:.1}] -> [{:.1}, {:.1}, {:.1}] mm", r.touch.link, r.touch.t, r.alpha, r.goal_before[0] * 1e3, r.goal_before[1] * 1e3, r.goal_before[2] * 1e3, r.goal_after[0] * 1e3, r.goal_after[1] * 1e3, r.goal_after[2] * 1e3);
         }
-        let _ = writeln!(s, "  palm contact on approach: {}", x.palm_contact_on_approach);
+        let _ = writeln!(
+            s,
+            "  palm contact on approach: {}",
+            x.palm_contact_on_approach
+        );
     } else {
         let _ = writeln!(s, "  human reference grasp at the true object pose");
     }
     for b in &t.close.breakaways {
-        let _ = writeln!(s, "  breakaway {} at t = {:.2} s ({:.1} deg)", b.leader, b.t, b.leader_q.to_degrees());
+        let _ = writeln!(
+            s,
+            "  breakaway {} at t = {:.2} s ({:.1} deg)",
+            b.leader,
+            b.t,
+            b.leader_q.to_degrees()
+        );
     }
-    let _ = writeln!(s, "  closing {:.2} s{}; final contacts by real finger (object frame):", t.close.duration_s, if t.close.timed_out { " (timed out)" } else { "" });
+    let _ = writeln!(
+        s,
+        "  closing {:.2} s{}; final contacts by real finger (object frame):",
+        t.close.duration_s,
+        if t.close.timed_out {
+            " (timed out)"
+        } else {
+            ""
+        }
+    );
     for f in &t.contact_set.fingers {
         let force: f64 = f.contacts.iter().filter_map(|c| c.force).sum();
-        let _ = writeln!(s, "    {:<7} {:>2} contacts, {:>6.2} N", f.finger, f.contacts.len(), force);
+        let _ = writeln!(
+            s,
+            "    {:<7} {:>2} contacts, {:>6.2} N",
+            f.finger,
+            f.contacts.len(),
+            force
+        );
     }
     for c in &t.contacts {
         let _ = writeln!(s, "      {:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N", c.finger, c.link, c.point[0] * 1e3, c.point[1] * 1e3, c.point[2] * 1e3, c.normal[0], c.normal[1], c.normal[2], c.force_n);
     }
     if let Some(h) = &t.hold {
-        let _ = writeln!(s, "  hold: lifted {:.0} mm, object rose {:.1} mm -> {}", h.lifted_m * 1e3, h.object_rise_m * 1e3, if h.held { "held" } else { "dropped" });
+        let _ = writeln!(
+            s,
+            "  hold: lifted {:.0} mm, object rose {:.1} mm -> {}",
+            h.lifted_m * 1e3,
+            h.object_rise_m * 1e3,
+            if h.held { "held" } else { "dropped" }
+        );
     }
     let f = &t.flags;
-    let _ = writeln!(s, "  flags: bound_hit {} blow_up {} object_fell {} no_contact {} self_contact {}", f.replan_bound_hit, f.blow_up, f.object_fell, f.no_contact, f.self_contact);
+    let _ = writeln!(
+        s,
+        "  flags: bound_hit {} blow_up {} object_fell {} no_contact {} self_contact {}",
+        f.replan_bound_hit, f.blow_up, f.object_fell, f.no_contact, f.self_contact
+    );
     if let Some(r) = reference {
-        match (crate::vf::decompose(&t.contact_set), crate::vf::decompose(&r.contact_set)) {
+        match (
+            crate::vf::decompose(&t.contact_set),
+            crate::vf::decompose(&r.contact_set),
+        ) {
             (Ok(a), Ok(b)) => {
-                let _ = write!(s, "  robot VFs: {a}  human VFs: {b}  {}", crate::vf::compare(&a, &b));
+                let _ = write!(
+                    s,
+                    "  robot VFs: {a}  human VFs: {b}  {}",
+                    crate::vf::compare(&a, &b)
+                );
             }
             (Err(e), _) | (_, Err(e)) => {
                 let _ = writeln!(s, "  VF evaluation failed: {e}");

@@ -530,7 +530,10 @@ impl HandModel {
                     format!("unknown preshape '{}' (see preshapes.json)", m.preshape),
                 ));
             }
-            if !(m.standoff_m.is_finite() && m.standoff_m >= 0.0 && m.grasp_centre_xy_m.iter().all(|v| v.is_finite())) {
+            if !(m.standoff_m.is_finite()
+                && m.standoff_m >= 0.0
+                && m.grasp_centre_xy_m.iter().all(|v| v.is_finite()))
+            {
                 return Err(Error::invalid(
                     &map_path,
                     el,

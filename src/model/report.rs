@@ -193,7 +193,16 @@ impl HandReport {
                     )
                 })
                 .collect(),
-            preshapes: hand.preshapes.values().map(|p| (p.name.clone(), crate::execute::robot::reach_along_normal(hand, p))).collect(),
+            preshapes: hand
+                .preshapes
+                .values()
+                .map(|p| {
+                    (
+                        p.name.clone(),
+                        crate::execute::robot::reach_along_normal(hand, p),
+                    )
+                })
+                .collect(),
             mapping: hand
                 .mapping
                 .iter()
@@ -276,7 +285,11 @@ impl fmt::Display for HandReport {
             writeln!(f, "  pad '{n}' on link '{l}': {c} cells")?;
         }
         for (p, r) in &self.preshapes {
-            writeln!(f, "  preshape {p}: open reach beyond the palm along its normal {:.1} mm", r * 1e3)?;
+            writeln!(
+                f,
+                "  preshape {p}: open reach beyond the palm along its normal {:.1} mm",
+                r * 1e3
+            )?;
         }
         for (g, p, v, s) in &self.mapping {
             writeln!(

@@ -41,10 +41,16 @@ pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> 
 /// Everything the hand touches (object and fixtures): what its tactile sensors feel, without
 /// knowing what the touched thing is.
 pub fn hand_contacts_any(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
-    contacts_where(hand, w, |t| matches!(t, ColliderTag::Object | ColliderTag::Fixture(_)))
+    contacts_where(hand, w, |t| {
+        matches!(t, ColliderTag::Object | ColliderTag::Fixture(_))
+    })
 }
 
-fn contacts_where(hand: &HandModel, w: &SimWorld, other_ok: impl Fn(ColliderTag) -> bool) -> Vec<HandContact> {
+fn contacts_where(
+    hand: &HandModel,
+    w: &SimWorld,
+    other_ok: impl Fn(ColliderTag) -> bool,
+) -> Vec<HandContact> {
     let dt = w.pw.integration_parameters.dt;
     let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
@@ -54,11 +60,19 @@ fn contacts_where(hand: &HandModel, w: &SimWorld, other_ok: impl Fn(ColliderTag)
             (Some(o), Some(ColliderTag::Hand(l))) if other_ok(o) => (l, false),
             _ => continue,
         };
-        let hand_col = if hand_is_1 { pair.collider1 } else { pair.collider2 };
+        let hand_col = if hand_is_1 {
+            pair.collider1
+        } else {
+            pair.collider2
+        };
         let cpose = *w.pw.colliders[hand_col].position();
         let pad = hand.pads.iter().position(|p| p.link == link);
         for m in pair.solver_manifolds() {
-            let n = if hand_is_1 { m.data.normal } else { -m.data.normal };
+            let n = if hand_is_1 {
+                m.data.normal
+            } else {
+                -m.data.normal
+            };
             for p in &m.points {
                 if !(p.dist <= 0.0 || p.data.impulse > 0.0) {
                     continue;
@@ -70,7 +84,10 @@ fn contacts_where(hand: &HandModel, w: &SimWorld, other_ok: impl Fn(ColliderTag)
                     let lp = w.link_pose(pad.link).inverse_transform_point(wp);
                     pad.cell_at(lp).map(|c| (pad.name.clone(), c))
                 });
-                let finger = hand.finger_of(link).map(|f| hand.fingers[f.0].name.clone()).unwrap_or_else(|| "unassigned".into());
+                let finger = hand
+                    .finger_of(link)
+                    .map(|f| hand.fingers[f.0].name.clone())
+                    .unwrap_or_else(|| "unassigned".into());
                 out.push(HandContact {
                     link: hand.tree.link_ref(link).name.clone(),
                     finger,

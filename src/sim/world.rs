@@ -81,6 +81,9 @@ pub struct SimWorld {
     pub t: f32,
     /// Steps taken.
     pub steps: u64,
+    /// Set when a step produced a non-finite state; later steps are skipped (Rapier would
+    /// panic on NaN input), so a blow-up becomes data instead of a crash.
+    pub blown_up: bool,
 }
 
 fn shape_of(g: &Geometry) -> (SharedShape, Pose) {
@@ -216,14 +219,29 @@ impl SimWorld {
             object: object_body,
             t: 0.0,
             steps: 0,
+            blown_up: false,
         })
     }
 
-    /// One physics step.
+    /// One physics step (skipped once the state has blown up).
     pub fn step(&mut self) {
-        self.pw.step();
+        if !self.blown_up {
+            self.pw.step();
+            self.blown_up = self.has_non_finite() || self.multibody_non_finite();
+        }
         self.t += self.pw.integration_parameters.dt;
         self.steps += 1;
+    }
+
+    fn multibody_non_finite(&self) -> bool {
+        self.hand
+            .joint
+            .iter()
+            .flatten()
+            .next()
+            .and_then(|h| self.pw.multibody_joints.get(*h))
+            .map(|(mb, _)| mb.generalized_velocity().iter().any(|v| !v.is_finite()))
+            .unwrap_or(false)
     }
 
     /// Current joint value of a movable hand joint, rad or m.
