@@ -97,7 +97,7 @@ fn close_prints_contacts_per_finger() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(
-        out.contains("contacts:") && out.contains("f3_prox"),
+        out.contains("contacts:") && out.contains("fingers [f1, f2, f3, palm]"),
         "{out}"
     );
 }
@@ -147,5 +147,74 @@ fn vf_bad_contact_file_names_it() {
     assert!(
         err.contains("u.json") && err.contains("unknown field"),
         "{err}"
+    );
+}
+
+#[test]
+fn run_writes_trial_and_plan_and_prints_the_story() {
+    let d = setup("cli_run");
+    let out = d.join("out");
+    let (code, text, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/small_diameter.json",
+        "--hand",
+        "barrett",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for s in [
+        "preshape wrap (volar)",
+        "Side approach",
+        "first contact: palm_pad",
+        "replans: 0",
+        "hold:",
+        "robot VFs",
+    ] {
+        assert!(text.contains(s), "missing '{s}' in:\n{text}");
+    }
+    let trial: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trial.json")).unwrap()).unwrap();
+    assert_eq!(trial["spec"]["hand"], "barrett");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["version"], 1);
+    let kinds: Vec<&str> = plan["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds.first(), Some(&"start"));
+    assert!(
+        kinds.contains(&"close") && kinds.contains(&"lift"),
+        "{kinds:?}"
+    );
+    assert_eq!(plan["close"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn run_with_bad_object_error_exits_2() {
+    let (code, _, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/pinch.json",
+        "--hand",
+        "barrett",
+        "--object-error",
+        "nan@0",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("object error 'nan@0'"), "{err}");
+}
+
+#[test]
+fn run_human_gives_the_reference() {
+    let (code, text, err) = graspmap(&["run", "--scene", "scenes/pinch.json", "--hand", "human"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        text.contains("human reference grasp") && text.contains("thumb") && text.contains("index"),
+        "{text}"
     );
 }

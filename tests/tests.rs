@@ -9,5 +9,7 @@ mod dimensions;
 mod closing;
 // The binary: exit codes and messages.
 mod cli;
+// Mapped execution (Algorithm 1), human references, replanning, determinism.
+mod execute;
 // Virtual-finger evaluation (SPEC §4) against hand-computed values.
 mod vf;

@@ -196,7 +196,8 @@ impl SimWorld {
         let object_body = pw.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(world_t_object)
-                .ccd_enabled(false),
+                .ccd_enabled(false)
+                .can_sleep(false),
         );
         let vol: f32 = object.shapes.iter().map(|s| volume(&s.geometry)).sum();
         for s in &object.shapes {
@@ -393,7 +394,9 @@ fn build_hand(
             RigidBodyBuilder::dynamic()
                 .pose(world_t_link0[l])
                 .additional_mass_properties(mp)
-                .ccd_enabled(false),
+                .ccd_enabled(false)
+                // Motors do not wake sleeping bodies: slow light fingers fell asleep mid-close.
+                .can_sleep(false),
         );
         for &(k, btl) in &members {
             for s in &tree.link_ref(k).collisions {
