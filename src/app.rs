@@ -138,6 +138,115 @@ fn hand_dirs(hands_dir: &Path) -> Vec<PathBuf> {
     v
 }
 
+/// Every robot hand × shipped scene under perfect data, with the human reference and the VF
+/// errors, as a table (the main job until the sweep exists). Returns the number of failures.
+fn perfect_data_table(hands_dir: &Path, scenes_dir: &Path) -> Result<usize> {
+    use rayon::prelude::*;
+    let human = HandModel::load(&hands_dir.join("human"))?;
+    let scenes: Vec<Scene> = files_in(scenes_dir, "json")
+        .iter()
+        .map(|p| Scene::load(p))
+        .collect::<Result<_>>()?;
+    let hands: Vec<HandModel> = hand_dirs(hands_dir)
+        .iter()
+        .filter(|d| !d.ends_with("human"))
+        .map(|d| HandModel::load(d))
+        .collect::<Result<_>>()?;
+    let sim = SimParams::default();
+    let cp = crate::execute::ControllerParams::default();
+    let refs: Vec<Result<crate::execute::Trial>> = scenes
+        .par_iter()
+        .map(|s| crate::execute::run_human_reference(&human, s, &sim))
+        .collect();
+    let jobs: Vec<(usize, usize)> = (0..hands.len())
+        .flat_map(|h| (0..scenes.len()).map(move |s| (h, s)))
+        .collect();
+    let trials: Vec<Result<crate::execute::Trial>> = jobs
+        .par_iter()
+        .map(|&(h, s)| {
+            let spec = crate::execute::TrialSpec {
+                hand: hands[h].name.clone(),
+                scene: scenes[s].name.clone(),
+                object_error: Default::default(),
+                seed: 0,
+                hold_test: true,
+            };
+            crate::execute::run_trial(
+                &hands[h],
+                &scenes[s],
+                &spec,
+                crate::execute::trial::human_grasp_centre(Some(&human), scenes[s].grasp),
+                &sim,
+                &cp,
+            )
+        })
+        .collect();
+    println!("\nperfect data: every hand x scene, VF errors against the human reference");
+    println!(
+        "{:<10} {:<15} {:<15} {:<5} {:<13} {:>3} {:<38} {:>5} {:>8} {:>8} {:>7}",
+        "hand",
+        "scene",
+        "preshape",
+        "appr",
+        "first touch",
+        "rp",
+        "fingers in contact",
+        "hold",
+        "pos mm",
+        "ori deg",
+        "VF r/h"
+    );
+    let mut failed = 0;
+    for (&(h, s), t) in jobs.iter().zip(&trials) {
+        let (t, r) = match (t, &refs[s]) {
+            (Ok(t), Ok(r)) => (t, r),
+            (Err(e), _) | (_, Err(e)) => {
+                println!("{:<10} {:<15} error: {e}", hands[h].name, scenes[s].name);
+                failed += 1;
+                continue;
+            }
+        };
+        let e = t
+            .execution
+            .as_ref()
+            .expect("robot trials have an execution");
+        let cmp = match (
+            crate::vf::decompose(&t.contact_set),
+            crate::vf::decompose(&r.contact_set),
+        ) {
+            (Ok(a), Ok(b)) => Some(crate::vf::compare(&a, &b)),
+            _ => None,
+        };
+        let fmt = |v: Option<f64>| v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "-".into());
+        println!(
+            "{:<10} {:<15} {:<15} {:<5} {:<13} {:>3} {:<38} {:>5} {:>8} {:>8} {:>7}",
+            hands[h].name,
+            scenes[s].name,
+            e.preshape,
+            format!("{:?}", e.approach).to_lowercase(),
+            e.first_touch
+                .as_ref()
+                .map(|f| f.link.as_str())
+                .unwrap_or("-"),
+            e.replans.len(),
+            t.fingers_in_contact().join(","),
+            t.hold
+                .as_ref()
+                .map(|h| if h.held { "yes" } else { "no" })
+                .unwrap_or("-"),
+            fmt(cmp.as_ref().and_then(|c| c.position_error_mm)),
+            fmt(cmp.as_ref().and_then(|c| c.orientation_error_deg)),
+            cmp.as_ref()
+                .map(|c| format!("{}/{}", c.robot_vfs, c.human_vfs))
+                .unwrap_or_default()
+        );
+        if t.flags.blow_up || t.flags.self_contact || t.fingers_in_contact().len() < 2 {
+            failed += 1;
+        }
+    }
+    Ok(failed)
+}
+
 /// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
 pub fn run(cli: Cli) -> Result<i32> {
     match &cli.command {
@@ -247,6 +356,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                     failed += 1;
                 }
             }
+            failed += perfect_data_table(&cli.hands_dir, scenes_dir)?;
             println!("demo: {} files validated, {} failures", paths.len(), failed);
             Ok(if failed > 0 { 1 } else { 0 })
         }

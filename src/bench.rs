@@ -102,16 +102,34 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
     }
     // Full trials: approach + close + hold, perfect data.
     let human = HandModel::load(&hands_dir.join("human")).ok();
-    for (h, sc) in [("barrett", "large_diameter"), ("barrett", "pinch"), ("karlsruhe", "large_diameter"), ("karlsruhe", "pinch")] {
+    for (h, sc) in [
+        ("barrett", "large_diameter"),
+        ("barrett", "pinch"),
+        ("karlsruhe", "large_diameter"),
+        ("karlsruhe", "pinch"),
+    ] {
         let hand = HandModel::load(&hands_dir.join(h))?;
-        let scene = crate::model::Scene::load(&objects_dir.parent().unwrap_or(Path::new(".")).join("scenes").join(format!("{sc}.json")))?;
-        let spec = crate::execute::TrialSpec { hand: h.into(), scene: sc.into(), object_error: Default::default(), seed: 0, hold_test: true };
+        let scene = crate::model::Scene::load(
+            &objects_dir
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join("scenes")
+                .join(format!("{sc}.json")),
+        )?;
+        let spec = crate::execute::TrialSpec {
+            hand: h.into(),
+            scene: sc.into(),
+            object_error: Default::default(),
+            seed: 0,
+            hold_test: true,
+        };
         let hc = crate::execute::trial::human_grasp_centre(human.as_ref(), scene.grasp);
         let sim = SimParams::default();
         let cp = crate::execute::ControllerParams::default();
         let mut steps = 0u64;
         let per = time_per_call(5, 2, || {
-            let t = crate::execute::run_trial(&hand, &scene, &spec, hc, &sim, &cp).expect("trial runs");
+            let t =
+                crate::execute::run_trial(&hand, &scene, &spec, hc, &sim, &cp).expect("trial runs");
             steps = t.steps;
         });
         println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < 20 ms for Barrett)", per * 1e3, steps as f64 / per, 1.0 / per);

@@ -117,12 +117,7 @@ impl<'a> RobotIo<'a> {
     }
     fn record(&mut self) {
         if self.w.steps % self.trace_every as u64 == 0 {
-            let contacts = hand_contacts_any(self.hand, self.w);
-            self.trace.push(TraceSample {
-                joints: sample(self.hand, self.w),
-                wrist: crate::math::arr(self.w.wrist_pose().translation),
-                palm_cells: pad_reading(self.hand, self.hand.palm_pad, &contacts),
-            });
+            self.trace.push(trace_sample(self.hand, self.w));
         }
     }
     /// Commands the wrist (hand base pose) for the next step and steps the world.
@@ -145,50 +140,31 @@ impl<'a> RobotIo<'a> {
     pub fn hold_open(&mut self, pre: &Preshape) {
         hold_open(self.hand, self.w, pre);
     }
-    /// Closes the synergy with the wrist held at its current pose.
+    /// Closes the synergy (the wrist stays where the last command put it).
     pub fn close(&mut self, pre: &Preshape, params: &SimParams) -> CloseOutcome {
-        let hold = self.w.wrist_pose();
         let hand = self.hand;
         let every = self.trace_every as u64;
         let mut trace = std::mem::take(&mut self.trace);
-        let dbg = std::env::var("GRASPMAP_DEBUG").is_ok();
         let out = close(hand, self.w, pre, params, |w| {
-            if dbg && w.steps % 24 == 0 {
-                let c = crate::sim::contacts::hand_contacts_any(hand, w);
-                let q: Vec<String> = sample(hand, w)
-                    .q
-                    .iter()
-                    .map(|x| format!("{x:.2}"))
-                    .collect();
-                let o = w.object_pose().translation;
-                eprintln!(
-                    "t={:.2} obj=[{:.3},{:.3},{:.3}] q={} contacts={:?}",
-                    w.t,
-                    o.x,
-                    o.y,
-                    o.z,
-                    q.join(","),
-                    c.iter()
-                        .map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0))
-                        .collect::<Vec<_>>()
-                );
-            }
             if w.steps % every == 0 {
-                let contacts = hand_contacts_any(hand, w);
-                trace.push(TraceSample {
-                    joints: sample(hand, w),
-                    wrist: crate::math::arr(w.wrist_pose().translation),
-                    palm_cells: pad_reading(hand, hand.palm_pad, &contacts),
-                });
+                trace.push(trace_sample(hand, w));
             }
         });
         self.trace = trace;
-        let _ = hold;
         out
     }
     /// Non-finite state detected.
     pub fn blew_up(&self) -> bool {
         self.w.has_non_finite()
+    }
+}
+
+fn trace_sample(hand: &HandModel, w: &SimWorld) -> TraceSample {
+    let contacts = hand_contacts_any(hand, w);
+    TraceSample {
+        joints: sample(hand, w),
+        wrist: crate::math::arr(w.wrist_pose().translation),
+        palm_cells: pad_reading(hand, hand.palm_pad, &contacts),
     }
 }
 

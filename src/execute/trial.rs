@@ -330,23 +330,8 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         w.step();
     }
     let mut self_contact = false;
-    let dbg = std::env::var("GRASPMAP_DEBUG").is_ok();
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
         self_contact |= hand_self_contacts(w) > 0;
-        if dbg && w.steps % 12 == 0 {
-            let c = crate::sim::contacts::hand_contacts_any(human, w);
-            let o = w.object_pose().translation;
-            eprintln!(
-                "t={:.2} obj=[{:.3},{:.3},{:.3}] contacts={:?}",
-                w.t,
-                o.x,
-                o.y,
-                o.z,
-                c.iter()
-                    .map(|c| (c.link.clone(), (c.force_n * 10.0).round() / 10.0))
-                    .collect::<Vec<_>>()
-            );
-        }
     });
     let contacts = hand_object_contacts(human, &w);
     let spec = TrialSpec {

@@ -149,8 +149,6 @@ pub fn close(
     let mut timed_out = false;
     loop {
         for d in drives.iter_mut().filter(|d| !d.done) {
-            let q = w.joint_position(d.joint);
-            let _ = q;
             let sign = d.dir;
             let ax = axis(hand, d.joint);
             let g = hand.gains[d.joint.0];
