@@ -442,6 +442,61 @@ pub fn run(cli: Cli) -> Result<i32> {
                 0
             })
         }
+        Command::Sweep {
+            spec,
+            threads,
+            out,
+            shard,
+            resume,
+            no_logs,
+            scenes_dir,
+        } => {
+            let spec = match spec {
+                Some(p) => crate::sweep::SweepSpec::load(p)?,
+                None => crate::sweep::SweepSpec::default_spec(),
+            };
+            let shard = shard
+                .as_deref()
+                .map(crate::sweep::Shard::parse)
+                .transpose()
+                .map_err(Error::Usage)?;
+            let out = out
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("results").join(&spec.name));
+            let cfg = crate::sweep::SweepConfig {
+                spec,
+                hands_dir: cli.hands_dir.clone(),
+                scenes_dir: scenes_dir.clone(),
+                out: out.clone(),
+                threads: *threads,
+                shard,
+                resume: *resume,
+                logs: !no_logs,
+                progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            };
+            let t0 = std::time::Instant::now();
+            let o = crate::sweep::run_sweep(&cfg)?;
+            println!(
+                "sweep '{}': {} trials in this run ({} run now, {} kept from before), {} failed, {:.1} s wall; results in {}",
+                cfg.spec.name,
+                o.planned,
+                o.ran,
+                o.skipped,
+                o.failed,
+                t0.elapsed().as_secs_f64(),
+                out.display()
+            );
+            Ok(if o.failed > 0 { 1 } else { 0 })
+        }
+        Command::Merge { shards, out } => {
+            let n = crate::sweep::merge(shards, out)?;
+            println!(
+                "merged {n} trials from {} shards into {}",
+                shards.len(),
+                out.display()
+            );
+            Ok(0)
+        }
         Command::Vf {
             contacts,
             against,

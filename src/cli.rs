@@ -89,6 +89,39 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a sweep (default: the embedded SPEC §5 experiment) on all cores; writes
+    /// trials/, logs/ (MCAP), trials.csv, summary.json, report.md and errors.svg into --out.
+    Sweep {
+        /// Sweep spec (sweeps/README.md); default: the embedded sweeps/default.json.
+        spec: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output folder (default: results/<spec name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only shard K of N (1-based), e.g. --shard 2/8; join shards with `merge`.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Keep trials already complete in --out (same configuration) and run the rest.
+        #[arg(long)]
+        resume: bool,
+        /// Do not write MCAP logs.
+        #[arg(long)]
+        no_logs: bool,
+        /// Scenes folder.
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+    },
+    /// Join shard output folders into one report (identical to a single-machine run).
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Virtual-finger decomposition of a contact-set JSON (SPEC §4), optionally compared with
     /// another (e.g. hand-tagged human contacts); both in the object frame.
     Vf {

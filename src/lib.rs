@@ -8,9 +8,11 @@ pub mod cli;
 pub mod error;
 pub mod execute;
 pub mod grasp;
+pub mod log;
 pub mod math;
 pub mod model;
 pub mod sim;
+pub mod sweep;
 pub mod vf;
 
 pub use error::{Error, Result};

@@ -11,5 +11,7 @@ mod closing;
 mod cli;
 // Mapped execution (Algorithm 1), human references, replanning, determinism.
 mod execute;
+// Sweeps, MCAP logs, resume, shards.
+mod sweep;
 // Virtual-finger evaluation (SPEC §4) against hand-computed values.
 mod vf;

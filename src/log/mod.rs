@@ -1,0 +1,464 @@
+//! MCAP trial logs: one self-contained file per trial (`logs/<id>.mcap`): JSON messages with
+//! JSON-schema schemas (`docs/schemas/`), metadata (versions, spec, seeds, parameters) and the
+//! input files as attachments, so a log can be replayed with nothing else.
+//!
+//! One file per trial (not per shard): a trial is the unit of resume, sharding and replay; files
+//! are written by independent rayon workers without coordination, and a killed sweep leaves at
+//! most the in-flight trials unwritten (each log is written to a temp file and renamed).
+
+use crate::error::{Error, Result};
+use crate::execute::trial::PoseRecord;
+use crate::execute::Trial;
+use crate::math::{Pose, Quat, Vec3};
+use crate::model::urdf::Geometry;
+use crate::sweep::record::TrialRecord;
+use crate::sweep::run::{SweepConfig, SweepModels};
+use crate::sweep::spec::PlannedTrial;
+use serde_json::{json, Value};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The Rapier version this build links (checked against Cargo.lock by a test).
+pub const RAPIER_VERSION: &str = "0.36.1";
+
+/// Schemas by name, as shipped in docs/schemas.
+pub const SCHEMAS: [(&str, &str); 8] = [
+    (
+        "graspmap.Trial",
+        include_str!("../../docs/schemas/graspmap.Trial.json"),
+    ),
+    (
+        "graspmap.JointStates",
+        include_str!("../../docs/schemas/graspmap.JointStates.json"),
+    ),
+    (
+        "graspmap.Contacts",
+        include_str!("../../docs/schemas/graspmap.Contacts.json"),
+    ),
+    (
+        "graspmap.Tactile",
+        include_str!("../../docs/schemas/graspmap.Tactile.json"),
+    ),
+    (
+        "graspmap.Vf",
+        include_str!("../../docs/schemas/graspmap.Vf.json"),
+    ),
+    (
+        "graspmap.Event",
+        include_str!("../../docs/schemas/graspmap.Event.json"),
+    ),
+    (
+        "foxglove.FrameTransforms",
+        include_str!("../../docs/schemas/foxglove.FrameTransforms.json"),
+    ),
+    (
+        "foxglove.SceneUpdate",
+        include_str!("../../docs/schemas/foxglove.SceneUpdate.json"),
+    ),
+];
+
+/// Topics and their schema names.
+pub const CHANNELS: [(&str, &str); 8] = [
+    ("/trial", "graspmap.Trial"),
+    ("/joint_states", "graspmap.JointStates"),
+    ("/contacts", "graspmap.Contacts"),
+    ("/tactile/palm", "graspmap.Tactile"),
+    ("/vf", "graspmap.Vf"),
+    ("/events", "graspmap.Event"),
+    ("/tf", "foxglove.FrameTransforms"),
+    ("/scene", "foxglove.SceneUpdate"),
+];
+
+fn ts(t: f32) -> Value {
+    let ns = (t.max(0.0) as f64 * 1e9).round() as u64;
+    json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
+}
+
+fn ns(t: f32) -> u64 {
+    (t.max(0.0) as f64 * 1e9).round() as u64
+}
+
+fn pose_json(p: Pose) -> Value {
+    json!({ "position": { "x": p.translation.x, "y": p.translation.y, "z": p.translation.z }, "orientation": { "x": p.rotation.x, "y": p.rotation.y, "z": p.rotation.z, "w": p.rotation.w } })
+}
+
+fn pose_of(r: &PoseRecord) -> Pose {
+    Pose::from_parts(
+        Vec3::from(r.xyz),
+        Quat::from_xyzw(r.xyzw[0], r.xyzw[1], r.xyzw[2], r.xyzw[3]),
+    )
+}
+
+fn tf(t: f32, parent: &str, child: &str, p: Pose) -> Value {
+    json!({ "timestamp": ts(t), "parent_frame_id": parent, "child_frame_id": child,
+        "translation": { "x": p.translation.x, "y": p.translation.y, "z": p.translation.z },
+        "rotation": { "x": p.rotation.x, "y": p.rotation.y, "z": p.rotation.z, "w": p.rotation.w } })
+}
+
+fn primitive_entities(
+    shapes: &[crate::model::urdf::Shape],
+    frame: &str,
+    id: &str,
+    t: f32,
+    color: Value,
+) -> Value {
+    let (mut cubes, mut spheres, mut cylinders) = (vec![], vec![], vec![]);
+    for s in shapes {
+        let p = pose_json(s.origin);
+        match s.geometry {
+            Geometry::Box { size } => cubes.push(json!({ "pose": p, "size": { "x": size.x, "y": size.y, "z": size.z }, "color": color })),
+            Geometry::Sphere { radius } => spheres.push(json!({ "pose": p, "size": { "x": 2.0 * radius, "y": 2.0 * radius, "z": 2.0 * radius }, "color": color })),
+            Geometry::Cylinder { radius, length } => cylinders.push(json!({ "pose": p, "size": { "x": 2.0 * radius, "y": 2.0 * radius, "z": length }, "bottom_scale": 1.0, "top_scale": 1.0, "color": color })),
+        }
+    }
+    json!({ "timestamp": ts(t), "frame_id": frame, "id": id, "lifetime": { "sec": 0, "nsec": 0 }, "frame_locked": true, "metadata": [],
+        "arrows": [], "cubes": cubes, "spheres": spheres, "cylinders": cylinders, "lines": [], "triangles": [], "texts": [], "models": [] })
+}
+
+fn arrow(from: Vec3, dir: Vec3, len: f32, color: Value) -> Value {
+    let rot = Quat::from_rotation_arc(Vec3::X, dir.normalize_or_zero());
+    json!({ "pose": pose_json(Pose::from_parts(from, rot)), "shaft_length": len, "shaft_diameter": 0.002, "head_length": 0.006, "head_diameter": 0.005, "color": color })
+}
+
+/// Attachment name of a file: its path relative to the repository-like root (`hands/…`,
+/// `objects/…`, `scenes/…`), so a replay can rebuild the layout.
+fn attach_name(path: &Path) -> String {
+    let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    let comps: Vec<String> = canon
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    let last = comps.len().saturating_sub(1);
+    match (0..last)
+        .rev()
+        .find(|&i| matches!(comps[i].as_str(), "hands" | "objects" | "scenes"))
+    {
+        Some(i) => comps[i..].join("/"),
+        None => comps.last().cloned().unwrap_or_default(),
+    }
+}
+
+/// Builds the MCAP bytes of one trial.
+pub fn write_trial_log(
+    models: &SweepModels,
+    cfg: &SweepConfig,
+    plan: &PlannedTrial,
+    rec: &TrialRecord,
+    t: &Trial,
+    reference: &Trial,
+) -> Result<Vec<u8>> {
+    let hand = &models.hands[&plan.hand];
+    let scene = &models.scenes[&plan.scene];
+    let err = |e: mcap::McapError| Error::Sim(format!("writing the MCAP log of {}: {e}", plan.id));
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .create(std::io::Cursor::new(Vec::new()))
+        .map_err(err)?;
+    let mut schema_ids = BTreeMap::new();
+    for (name, text) in SCHEMAS {
+        schema_ids.insert(
+            name,
+            w.add_schema(name, "jsonschema", text.as_bytes())
+                .map_err(err)?,
+        );
+    }
+    let mut ch = BTreeMap::new();
+    for (topic, schema) in CHANNELS {
+        ch.insert(
+            topic,
+            w.add_channel(schema_ids[schema], topic, "json", &BTreeMap::new())
+                .map_err(err)?,
+        );
+    }
+    let mut seq = BTreeMap::new();
+    let mut put = |w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>,
+                   topic: &str,
+                   t: f32,
+                   v: &Value|
+     -> Result<()> {
+        let s = seq.entry(topic.to_string()).or_insert(0u32);
+        *s += 1;
+        let h = mcap::records::MessageHeader {
+            channel_id: ch[topic],
+            sequence: *s,
+            log_time: ns(t),
+            publish_time: ns(t),
+        };
+        w.write_to_known_channel(
+            &h,
+            &serde_json::to_vec(v).map_err(|e| Error::Sim(e.to_string()))?,
+        )
+        .map_err(err)
+    };
+    let names: Vec<String> = hand.tree.joints.iter().map(|j| j.name.clone()).collect();
+    let world_t_object = pose_of(&t.true_object_pose);
+    // Static scene: object and fixtures.
+    let mut entities = vec![primitive_entities(
+        &scene.object.shapes,
+        "object",
+        "object",
+        0.0,
+        json!({ "r": 0.8, "g": 0.6, "b": 0.2, "a": 0.8 }),
+    )];
+    for (i, (f, _)) in scene.fixtures.iter().enumerate() {
+        entities.push(primitive_entities(
+            &f.shapes,
+            &format!("fixture{i}"),
+            &format!("fixture{i}"),
+            0.0,
+            json!({ "r": 0.6, "g": 0.6, "b": 0.6, "a": 0.5 }),
+        ));
+    }
+    for (li, l) in hand.tree.links.iter().enumerate() {
+        if !l.collisions.is_empty() {
+            entities.push(primitive_entities(
+                &l.collisions,
+                &l.name,
+                &format!("link{li}"),
+                0.0,
+                json!({ "r": 0.3, "g": 0.4, "b": 0.9, "a": 0.7 }),
+            ));
+        }
+    }
+    put(
+        &mut w,
+        "/scene",
+        0.0,
+        &json!({ "deletions": [], "entities": entities }),
+    )?;
+    let mut fixture_tf: Vec<Value> = vec![tf(0.0, "world", "object", world_t_object)];
+    for (i, (_, p)) in scene.fixtures.iter().enumerate() {
+        fixture_tf.push(tf(0.0, "world", &format!("fixture{i}"), *p));
+    }
+    put(&mut w, "/tf", 0.0, &json!({ "transforms": fixture_tf }))?;
+    // Per-sample joint states, tactile readings and link frames (FK from the joint values and
+    // the wrist pose; the wrist keeps the palm orientation of the plan).
+    let base_rot = t
+        .execution
+        .as_ref()
+        .and_then(|e| e.waypoints.first())
+        .map(|wp| {
+            Quat::from_xyzw(
+                wp.orientation_xyzw[0],
+                wp.orientation_xyzw[1],
+                wp.orientation_xyzw[2],
+                wp.orientation_xyzw[3],
+            ) * hand.base_t_palm().rotation.inverse()
+        })
+        .unwrap_or(Quat::IDENTITY);
+    for s in &t.trace {
+        let tt = s.joints.t;
+        put(
+            &mut w,
+            "/joint_states",
+            tt,
+            &json!({ "timestamp": ts(tt), "t": tt, "name": names, "position": s.joints.q }),
+        )?;
+        put(
+            &mut w,
+            "/tactile/palm",
+            tt,
+            &json!({ "timestamp": ts(tt), "t": tt, "pad": hand.pads[hand.palm_pad].name, "cells": s.palm_cells, "total_n": s.palm_cells.iter().sum::<f32>() }),
+        )?;
+        let base = Pose::from_parts(Vec3::from(s.wrist), base_rot);
+        let poses = hand.tree.forward_kinematics(&s.joints.q, base);
+        let tfs: Vec<Value> = hand
+            .tree
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| tf(tt, "world", &l.name, poses[i]))
+            .collect();
+        put(&mut w, "/tf", tt, &json!({ "transforms": tfs }))?;
+    }
+    let t_end = t.sim_time_s;
+    let t_close = t
+        .execution
+        .as_ref()
+        .and_then(|e| e.waypoints.iter().find(|w| w.kind == "close"))
+        .map(|w| w.t + t.close.duration_s)
+        .unwrap_or(t_end);
+    put(
+        &mut w,
+        "/tf",
+        t_close,
+        &json!({ "transforms": [tf(t_close, "world", "object", pose_of(&t.object_pose_after_close))] }),
+    )?;
+    put(
+        &mut w,
+        "/contacts",
+        t_close,
+        &json!({ "timestamp": ts(t_close), "t": t_close, "contacts": t.contacts }),
+    )?;
+    // Contact arrows (length ∝ force, 5 mm/N) and VF arrows, in the world frame.
+    let mut arrows: Vec<Value> = t
+        .contacts
+        .iter()
+        .map(|c| {
+            arrow(
+                Vec3::from(c.point),
+                Vec3::from(c.normal),
+                (c.force_n * 0.005).clamp(0.005, 0.08),
+                json!({ "r": 1.0, "g": 0.1, "b": 0.1, "a": 1.0 }),
+            )
+        })
+        .collect();
+    let robot_vf = crate::vf::decompose(&t.contact_set).ok();
+    let human_vf = crate::vf::decompose(&reference.contact_set).ok();
+    for (d, color) in [
+        (&robot_vf, json!({ "r": 0.1, "g": 0.8, "b": 0.1, "a": 1.0 })),
+        (&human_vf, json!({ "r": 0.9, "g": 0.2, "b": 0.9, "a": 1.0 })),
+    ] {
+        for v in d.iter().flat_map(|d| d.vfs.iter()) {
+            let p = world_t_object.transform_point(Vec3::new(
+                v.position[0] as f32,
+                v.position[1] as f32,
+                v.position[2] as f32,
+            ));
+            let n = world_t_object.rotation
+                * Vec3::new(v.normal[0] as f32, v.normal[1] as f32, v.normal[2] as f32);
+            arrows.push(arrow(p - n * 0.05, n, 0.05, color.clone()));
+        }
+    }
+    let arrow_entity = json!({ "timestamp": ts(t_close), "frame_id": "world", "id": "contacts_and_vfs", "lifetime": { "sec": 0, "nsec": 0 }, "frame_locked": false, "metadata": [],
+        "arrows": arrows, "cubes": [], "spheres": [], "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": [] });
+    put(
+        &mut w,
+        "/scene",
+        t_close,
+        &json!({ "deletions": [], "entities": [arrow_entity] }),
+    )?;
+    // Events.
+    if let Some(e) = &t.execution {
+        if let Some(f) = &e.first_touch {
+            put(
+                &mut w,
+                "/events",
+                f.t,
+                &json!({ "timestamp": ts(f.t), "t": f.t, "kind": "first_touch", "detail": f }),
+            )?;
+        }
+        for r in &e.replans {
+            put(
+                &mut w,
+                "/events",
+                r.touch.t,
+                &json!({ "timestamp": ts(r.touch.t), "t": r.touch.t, "kind": "replan", "detail": r }),
+            )?;
+        }
+    }
+    for b in &t.close.breakaways {
+        put(
+            &mut w,
+            "/events",
+            b.t,
+            &json!({ "timestamp": ts(b.t), "t": b.t, "kind": "breakaway", "detail": b }),
+        )?;
+    }
+    put(
+        &mut w,
+        "/events",
+        t_close,
+        &json!({ "timestamp": ts(t_close), "t": t_close, "kind": "close_end", "detail": { "joints": t.close.joints, "timed_out": t.close.timed_out } }),
+    )?;
+    if let Some(h) = &t.hold {
+        put(
+            &mut w,
+            "/events",
+            t_end,
+            &json!({ "timestamp": ts(t_end), "t": t_end, "kind": "hold", "detail": h }),
+        )?;
+    }
+    put(
+        &mut w,
+        "/vf",
+        t_close,
+        &json!({ "timestamp": ts(t_close), "robot": robot_vf, "human": human_vf, "comparison": match (&robot_vf, &human_vf) { (Some(a), Some(b)) => serde_json::to_value(crate::vf::compare(a, b)).unwrap_or(Value::Null), _ => Value::Null } }),
+    )?;
+    let mut trial_json = serde_json::to_value(t).map_err(|e| Error::Sim(e.to_string()))?;
+    if let Some(o) = trial_json.as_object_mut() {
+        o.remove("trace");
+    }
+    put(
+        &mut w,
+        "/trial",
+        t_end,
+        &json!({ "timestamp": ts(t_end), "record": rec, "trial": trial_json, "true_object_pose": t.true_object_pose, "believed_object_pose": t.believed_object_pose }),
+    )?;
+    // Metadata and attachments.
+    let mut md = BTreeMap::new();
+    md.insert(
+        "graspmap_version".to_string(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    );
+    md.insert(
+        "git_commit".to_string(),
+        option_env!("GRASPMAP_GIT_COMMIT")
+            .unwrap_or("unknown")
+            .to_string(),
+    );
+    md.insert("rapier_version".to_string(), RAPIER_VERSION.to_string());
+    md.insert(
+        "sweep_spec".to_string(),
+        serde_json::to_string(&cfg.spec).unwrap_or_default(),
+    );
+    md.insert(
+        "trial_plan".to_string(),
+        serde_json::to_string(plan).unwrap_or_default(),
+    );
+    md.insert("trial_seed".to_string(), plan.seed.to_string());
+    md.insert("config_hash".to_string(), models.config_hash.clone());
+    md.insert(
+        "sim_params".to_string(),
+        serde_json::to_string(&crate::sim::SimParams::default()).unwrap_or_default(),
+    );
+    md.insert(
+        "controller_params".to_string(),
+        serde_json::to_string(&crate::execute::ControllerParams::default()).unwrap_or_default(),
+    );
+    w.write_metadata(&mcap::records::Metadata {
+        name: "graspmap".into(),
+        metadata: md,
+    })
+    .map_err(err)?;
+    let mut files: Vec<std::path::PathBuf> = Vec::new();
+    for dir in [&hand.dir, &models.human.dir] {
+        for f in ["hand.json", "preshapes.json", "mapping.json"] {
+            files.push(dir.join(f));
+        }
+    }
+    files.push(hand.tree.path.clone());
+    files.push(models.human.tree.path.clone());
+    files.push(scene.path.clone());
+    for o in std::iter::once(&scene.object).chain(scene.fixtures.iter().map(|(f, _)| f)) {
+        files.push(o.path.clone());
+        if o.path.with_extension("json").is_file() {
+            files.push(o.path.with_extension("json"));
+        }
+    }
+    files.sort();
+    files.dedup();
+    for f in files {
+        let data = std::fs::read(&f).map_err(|e| Error::Io {
+            path: f.clone(),
+            err: e,
+        })?;
+        let media = if f.extension().is_some_and(|e| e == "urdf") {
+            "application/xml"
+        } else {
+            "application/json"
+        };
+        w.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: attach_name(&f),
+            media_type: media.into(),
+            data: Cow::Owned(data),
+        })
+        .map_err(err)?;
+    }
+    w.finish().map_err(err)?;
+    Ok(w.into_inner().into_inner())
+}

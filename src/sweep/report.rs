@@ -1,0 +1,420 @@
+//! Sweep outputs made from trial records: `trials.csv` (one row per trial, for pandas),
+//! `summary.json` (per hand × grasp × condition class), `report.md` and `errors.svg` (the
+//! paper's error figure: position / orientation × no error / ρ, grasps on x, a bar per hand with
+//! the min–max spread over directions). Deterministic: same records → same bytes.
+
+use super::record::TrialRecord;
+use super::run::write_atomic;
+use super::spec::SweepSpec;
+use crate::error::{Error, Result};
+use crate::GraspType;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::Path;
+
+/// Mean, standard deviation, min and max of a metric over the trials of a group.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Stat {
+    /// Values that entered (trials with the metric defined).
+    pub n: usize,
+    /// Mean.
+    pub mean: Option<f64>,
+    /// Population standard deviation.
+    pub std: Option<f64>,
+    /// Minimum.
+    pub min: Option<f64>,
+    /// Maximum.
+    pub max: Option<f64>,
+}
+
+fn stat(v: &[f64]) -> Stat {
+    if v.is_empty() {
+        return Stat {
+            n: 0,
+            mean: None,
+            std: None,
+            min: None,
+            max: None,
+        };
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    let r = |x: f64| (x * 1e6).round() / 1e6;
+    Stat {
+        n: v.len(),
+        mean: Some(r(mean)),
+        std: Some(r(var.sqrt())),
+        min: Some(r(v.iter().cloned().fold(f64::INFINITY, f64::min))),
+        max: Some(r(v.iter().cloned().fold(f64::NEG_INFINITY, f64::max))),
+    }
+}
+
+/// One row of `summary.json`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SummaryRow {
+    /// Hand.
+    pub hand: String,
+    /// Grasp id.
+    pub grasp: u8,
+    /// Grasp label.
+    pub grasp_label: String,
+    /// Condition class (`none`, `rho50mm`, …).
+    pub condition: String,
+    /// Trials.
+    pub trials: usize,
+    /// Failed trials.
+    pub failed: usize,
+    /// VF position error, mm.
+    pub position_error_mm: Stat,
+    /// VF orientation error, deg.
+    pub orientation_error_deg: Stat,
+    /// Mean robot VF count.
+    pub robot_vfs_mean: f64,
+    /// Human VF count (the reference: same for every trial of a scene).
+    pub human_vfs: usize,
+    /// How often each human VF (by member fingers) had no robot partner.
+    pub unmatched_human: BTreeMap<String, usize>,
+    /// Mean number of replans.
+    pub replans_mean: f64,
+    /// Trials whose replan bound was hit.
+    pub bound_hit: usize,
+    /// Fraction of hold tests passed.
+    pub hold_rate: Option<f64>,
+}
+
+fn label(g: u8) -> String {
+    GraspType::try_from(g)
+        .map(|g| g.label().to_string())
+        .unwrap_or_else(|_| format!("grasp {g}"))
+}
+
+/// Groups records into summary rows, in (hand, grasp, condition) order.
+pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
+    let mut groups: BTreeMap<(String, u8, String), Vec<&TrialRecord>> = BTreeMap::new();
+    for r in records {
+        groups
+            .entry((r.plan.hand.clone(), r.grasp, r.plan.class.clone()))
+            .or_default()
+            .push(r);
+    }
+    groups
+        .into_iter()
+        .map(|((hand, grasp, condition), rs)| {
+            let ok: Vec<&&TrialRecord> = rs.iter().filter(|r| r.status == "ok").collect();
+            let pos: Vec<f64> = ok.iter().filter_map(|r| r.position_error_mm).collect();
+            let ori: Vec<f64> = ok.iter().filter_map(|r| r.orientation_error_deg).collect();
+            let mut unmatched = BTreeMap::new();
+            for r in &ok {
+                for u in &r.unmatched_human {
+                    *unmatched.entry(u.join("+")).or_insert(0) += 1;
+                }
+            }
+            let holds: Vec<bool> = ok.iter().filter_map(|r| r.held).collect();
+            let n = ok.len().max(1) as f64;
+            SummaryRow {
+                hand,
+                grasp,
+                grasp_label: label(grasp),
+                condition,
+                trials: rs.len(),
+                failed: rs.len() - ok.len(),
+                position_error_mm: stat(&pos),
+                orientation_error_deg: stat(&ori),
+                robot_vfs_mean: (ok.iter().map(|r| r.robot_vfs as f64).sum::<f64>() / n * 1e6)
+                    .round()
+                    / 1e6,
+                human_vfs: ok.first().map(|r| r.human_vfs).unwrap_or(0),
+                unmatched_human: unmatched,
+                replans_mean: (ok.iter().map(|r| r.replans as f64).sum::<f64>() / n * 1e6).round()
+                    / 1e6,
+                bound_hit: ok.iter().filter(|r| r.bound_hit).count(),
+                hold_rate: if holds.is_empty() {
+                    None
+                } else {
+                    Some(
+                        ((holds.iter().filter(|h| **h).count() as f64 / holds.len() as f64) * 1e6)
+                            .round()
+                            / 1e6,
+                    )
+                },
+            }
+        })
+        .collect()
+}
+
+fn opt(v: Option<f64>, p: usize) -> String {
+    v.map(|x| format!("{x:.p$}")).unwrap_or_default()
+}
+
+/// `trials.csv` text.
+pub fn trials_csv(records: &[TrialRecord]) -> String {
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps\n");
+    for r in records {
+        let p = &r.plan;
+        let q = |x: &str| {
+            if x.contains([',', '"']) {
+                format!("\"{}\"", x.replace('"', "\"\""))
+            } else {
+                x.to_string()
+            }
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{:.6},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{},{:.4},{}",
+            p.index,
+            p.id,
+            p.hand,
+            p.scene,
+            r.grasp,
+            p.condition,
+            p.class,
+            p.object_error.rho_m,
+            p.object_error.beta_rad.to_degrees(),
+            p.object_error.yaw_rad.to_degrees(),
+            p.repeat,
+            p.seed,
+            r.status,
+            q(r.error.as_deref().unwrap_or("")),
+            r.preshape,
+            r.volar,
+            r.approach,
+            r.first_touch,
+            r.replans,
+            r.bound_hit,
+            r.palm_contact,
+            r.fingers.join(";"),
+            r.held.map(|h| h.to_string()).unwrap_or_default(),
+            opt(r.object_rise_m.map(|x| x as f64 * 1e3), 2),
+            r.robot_vfs,
+            r.human_vfs,
+            opt(r.position_error_mm, 3),
+            opt(r.orientation_error_deg, 3),
+            r.unmatched_human.iter().map(|u| u.join("+")).collect::<Vec<_>>().join(";"),
+            r.c_eff_robot,
+            r.flags.join(";"),
+            r.sim_time_s,
+            r.steps
+        );
+    }
+    s
+}
+
+/// `report.md` text.
+pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord]) -> String {
+    let mut s = String::new();
+    let failed = records.iter().filter(|r| r.status != "ok").count();
+    let _ = writeln!(s, "# Sweep '{}'\n\n{}\n\n{} trials, {} failed. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the trials of the condition (the six directions for ρ).\n", spec.name, spec.description, records.len(), failed);
+    let mut classes: Vec<String> = rows.iter().map(|r| r.condition.clone()).collect();
+    classes.sort();
+    classes.dedup();
+    for c in classes {
+        let _ = writeln!(s, "## Condition `{c}`\n");
+        let _ = writeln!(s, "| hand | grasp | trials | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+        for r in rows.iter().filter(|r| r.condition == c) {
+            let st = |x: &Stat| match (x.mean, x.std, x.min, x.max) {
+                (Some(m), Some(sd), Some(lo), Some(hi)) if x.n > 1 => {
+                    format!("{m:.1} ± {sd:.1} [{lo:.1}, {hi:.1}]")
+                }
+                (Some(m), _, _, _) => format!("{m:.1}"),
+                _ => "–".into(),
+            };
+            let un = if r.unmatched_human.is_empty() {
+                "–".to_string()
+            } else {
+                r.unmatched_human
+                    .iter()
+                    .map(|(k, v)| format!("{k} ×{v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} {} | {}{} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
+                r.hand,
+                r.grasp,
+                r.grasp_label,
+                r.trials,
+                if r.failed > 0 {
+                    format!(" ({} failed)", r.failed)
+                } else {
+                    String::new()
+                },
+                st(&r.position_error_mm),
+                st(&r.orientation_error_deg),
+                r.robot_vfs_mean,
+                r.human_vfs,
+                un,
+                r.replans_mean,
+                r.hold_rate
+                    .map(|h| format!("{:.0} %", h * 100.0))
+                    .unwrap_or("–".into())
+            );
+        }
+        let _ = writeln!(s);
+    }
+    s
+}
+
+/// `errors.svg`: 2 × 2 panels (position / orientation × first two condition classes).
+pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
+    use plotters::prelude::*;
+    let mut classes: Vec<String> = rows.iter().map(|r| r.condition.clone()).collect();
+    classes.sort_by_key(|c| (c != "none", c.clone()));
+    classes.dedup();
+    classes.truncate(2);
+    let hands: Vec<String> = {
+        let mut h: Vec<String> = rows.iter().map(|r| r.hand.clone()).collect();
+        h.sort();
+        h.dedup();
+        h
+    };
+    let grasps: Vec<u8> = GraspType::ALL
+        .iter()
+        .map(|g| g.id())
+        .filter(|g| rows.iter().any(|r| r.grasp == *g))
+        .collect();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1100, 720)).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+        let panels = root.split_evenly((2, classes.len().max(1)));
+        let colors = [
+            RGBColor(31, 119, 180),
+            RGBColor(255, 127, 14),
+            RGBColor(44, 160, 44),
+            RGBColor(214, 39, 40),
+        ];
+        for (pi, area) in panels.iter().enumerate() {
+            let metric = pi / classes.len().max(1);
+            let class = classes
+                .get(pi % classes.len().max(1))
+                .cloned()
+                .unwrap_or_default();
+            let get = |r: &SummaryRow| {
+                if metric == 0 {
+                    r.position_error_mm.clone()
+                } else {
+                    r.orientation_error_deg.clone()
+                }
+            };
+            let ymax = rows
+                .iter()
+                .filter(|r| r.condition == class)
+                .filter_map(|r| get(r).max)
+                .fold(1.0f64, f64::max)
+                * 1.15;
+            let title = format!(
+                "{} error ({}), {}",
+                if metric == 0 {
+                    "VF position"
+                } else {
+                    "VF orientation"
+                },
+                if metric == 0 { "mm" } else { "deg" },
+                if class == "none" {
+                    "no error".to_string()
+                } else {
+                    class.clone()
+                }
+            );
+            let mut chart = ChartBuilder::on(area)
+                .caption(title, ("sans-serif", 16))
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(45)
+                .build_cartesian_2d(0f64..grasps.len() as f64, 0f64..ymax)
+                .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+            let gl = grasps.clone();
+            chart
+                .configure_mesh()
+                .disable_x_mesh()
+                .x_labels(grasps.len() * 2 + 1)
+                .x_label_formatter(&move |x| {
+                    let i = x.floor() as usize;
+                    if (x - i as f64 - 0.5).abs() < 0.26 && i < gl.len() {
+                        label(gl[i])
+                    } else {
+                        String::new()
+                    }
+                })
+                .draw()
+                .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+            let w = 0.8 / hands.len().max(1) as f64;
+            for (hi, h) in hands.iter().enumerate() {
+                let c = colors[hi % colors.len()];
+                for (gi, g) in grasps.iter().enumerate() {
+                    let Some(r) = rows
+                        .iter()
+                        .find(|r| r.hand == *h && r.grasp == *g && r.condition == class)
+                    else {
+                        continue;
+                    };
+                    let st = get(r);
+                    let Some(m) = st.mean else { continue };
+                    let x0 = gi as f64 + 0.1 + hi as f64 * w;
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x0, 0.0), (x0 + w * 0.9, m)],
+                            c.filled(),
+                        )))
+                        .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                    if let (Some(lo), Some(hi2)) = (st.min, st.max) {
+                        let xm = x0 + w * 0.45;
+                        chart
+                            .draw_series(std::iter::once(PathElement::new(
+                                vec![(xm, lo), (xm, hi2)],
+                                BLACK.stroke_width(1),
+                            )))
+                            .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                    }
+                }
+                if pi == 0 {
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(0.0, 0.0), (0.0, 0.0)],
+                            c.filled(),
+                        )))
+                        .map_err(|e| Error::Sim(format!("plot: {e}")))?
+                        .label(h.clone())
+                        .legend(move |(x, y)| {
+                            Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled())
+                        });
+                }
+            }
+            if pi == 0 {
+                chart
+                    .configure_series_labels()
+                    .border_style(BLACK)
+                    .background_style(WHITE.mix(0.8))
+                    .draw()
+                    .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+            }
+        }
+        root.present()
+            .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+    }
+    Ok(svg)
+}
+
+/// Writes `trials.csv`, `summary.json`, `report.md` and `errors.svg` into `out`.
+pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
+    let rows = summarize(records);
+    write_atomic(&out.join("trials.csv"), trials_csv(records).as_bytes())?;
+    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| r.status != "ok").count(), "rows": rows });
+    write_atomic(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)
+            .map_err(|e| Error::Sim(e.to_string()))?
+            .as_bytes(),
+    )?;
+    write_atomic(
+        &out.join("report.md"),
+        report_md(spec, &rows, records).as_bytes(),
+    )?;
+    write_atomic(&out.join("errors.svg"), errors_svg(&rows)?.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,303 @@
+//! Sweep specs (JSON, version 1; `sweeps/README.md`) and their expansion into trial specs with
+//! stable ids and seeds.
+
+use crate::error::{Error, Result};
+use crate::execute::ObjectError;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The default sweep (the SPEC §5 experiment), embedded so `graspmap sweep` needs no file.
+pub const DEFAULT_SWEEP: &str = include_str!("../../sweeps/default.json");
+
+/// Random draws per hand × scene.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RandomDraws {
+    /// Draws per hand × scene (default 0).
+    #[serde(default)]
+    pub count: usize,
+    /// ρ uniform in [0, rho_max_m], m.
+    #[serde(default)]
+    pub rho_max_m: f64,
+    /// Yaw uniform in ±yaw_max_deg.
+    #[serde(default)]
+    pub yaw_max_deg: f64,
+}
+
+/// A sweep spec.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSpec {
+    /// Schema version (1).
+    pub version: u32,
+    /// Name; the default output folder is `results/<name>`.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Robot hands.
+    pub hands: Vec<String>,
+    /// Scene stems.
+    pub scenes: Vec<String>,
+    /// Include the perfect-data condition.
+    #[serde(default = "yes")]
+    pub include_no_error: bool,
+    /// ρ values, m.
+    #[serde(default)]
+    pub rho_m: Vec<f64>,
+    /// Number of β directions.
+    #[serde(default = "six")]
+    pub directions: usize,
+    /// Yaw-error conditions, deg.
+    #[serde(default)]
+    pub yaw_errors_deg: Vec<f64>,
+    /// Random draws.
+    #[serde(default)]
+    pub random: RandomDraws,
+    /// Repetitions.
+    #[serde(default = "one")]
+    pub repeats: u32,
+    /// Sweep seed.
+    #[serde(default)]
+    pub seed: u64,
+    /// Hold test after closing.
+    #[serde(default = "yes")]
+    pub hold_test: bool,
+}
+fn yes() -> bool {
+    true
+}
+fn six() -> usize {
+    6
+}
+fn one() -> u32 {
+    1
+}
+
+/// One planned trial of a sweep.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PlannedTrial {
+    /// Position in the sweep's enumeration (the order of every output).
+    pub index: usize,
+    /// Stable id `hand/scene/condition/rN`.
+    pub id: String,
+    /// Hand.
+    pub hand: String,
+    /// Scene stem.
+    pub scene: String,
+    /// Condition label, e.g. `none`, `rho50mm_beta60deg`, `yaw10deg`, `random3`.
+    pub condition: String,
+    /// Condition class for the summary: `none`, `rho50mm`, `yaw10deg`, `random`.
+    pub class: String,
+    /// Object-pose error.
+    pub object_error: ObjectError,
+    /// Repeat number.
+    pub repeat: u32,
+    /// Trial seed.
+    pub seed: u64,
+}
+
+/// FNV-1a 64-bit: a stable hash for seeds and config fingerprints (std's hasher is not stable).
+pub fn fnv1a(parts: &[&[u8]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for &b in *p {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h ^= 0xff;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+fn unit(seed: &mut u64) -> f64 {
+    // SplitMix64 → [0, 1)
+    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+impl SweepSpec {
+    /// Parses and validates a spec; `path` names it in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<SweepSpec> {
+        let s: SweepSpec = serde_json::from_str(text).map_err(|e| Error::parse(path, e))?;
+        let bad = |el: &str, r: String| Err(Error::invalid(path, el, r));
+        if s.version != 1 {
+            return bad(
+                "version",
+                format!(
+                    "unsupported version {} (this graspmap reads version 1)",
+                    s.version
+                ),
+            );
+        }
+        if s.hands.is_empty() || s.scenes.is_empty() {
+            return bad(
+                "hands/scenes",
+                "need at least one hand and one scene".into(),
+            );
+        }
+        if s.rho_m.iter().any(|r| !r.is_finite() || *r < 0.0)
+            || s.yaw_errors_deg.iter().any(|y| !y.is_finite())
+        {
+            return bad(
+                "rho_m/yaw_errors_deg",
+                "values must be finite (rho >= 0)".into(),
+            );
+        }
+        if !s.rho_m.is_empty() && s.directions == 0 {
+            return bad("directions", "must be >= 1 when rho_m is given".into());
+        }
+        if !(s.random.rho_max_m.is_finite()
+            && s.random.rho_max_m >= 0.0
+            && s.random.yaw_max_deg.is_finite())
+        {
+            return bad(
+                "random",
+                "rho_max_m must be finite and >= 0, yaw_max_deg finite".into(),
+            );
+        }
+        if s.repeats == 0 {
+            return bad("repeats", "must be >= 1".into());
+        }
+        if s.name.is_empty() || s.name.contains(['/', '\\']) {
+            return bad("name", "must be a non-empty folder name".into());
+        }
+        if s.trials().is_empty() {
+            return bad(
+                "conditions",
+                "the spec yields no trials (no error excluded and no rho/yaw/random conditions)"
+                    .into(),
+            );
+        }
+        Ok(s)
+    }
+
+    /// Loads a spec file.
+    pub fn load(path: &Path) -> Result<SweepSpec> {
+        SweepSpec::parse(&crate::error::read_to_string(path)?, path)
+    }
+
+    /// The embedded default.
+    pub fn default_spec() -> SweepSpec {
+        SweepSpec::parse(DEFAULT_SWEEP, Path::new("sweeps/default.json"))
+            .expect("the embedded default sweep is valid")
+    }
+
+    /// Expands the spec into trials, in a fixed order: hand, scene, condition, repeat.
+    pub fn trials(&self) -> Vec<PlannedTrial> {
+        let mut conds: Vec<(String, String, ObjectError)> = Vec::new();
+        if self.include_no_error {
+            conds.push(("none".into(), "none".into(), ObjectError::NONE));
+        }
+        for &rho in &self.rho_m {
+            for k in 0..self.directions {
+                let beta = 2.0 * std::f64::consts::PI * k as f64 / self.directions as f64;
+                let label = format!("rho{:.0}mm_beta{:.0}deg", rho * 1e3, beta.to_degrees());
+                conds.push((
+                    label,
+                    format!("rho{:.0}mm", rho * 1e3),
+                    ObjectError {
+                        rho_m: rho,
+                        beta_rad: beta,
+                        yaw_rad: 0.0,
+                    },
+                ));
+            }
+        }
+        for &y in &self.yaw_errors_deg {
+            conds.push((
+                format!("yaw{y:.0}deg"),
+                format!("yaw{y:.0}deg"),
+                ObjectError {
+                    rho_m: 0.0,
+                    beta_rad: 0.0,
+                    yaw_rad: y.to_radians(),
+                },
+            ));
+        }
+        let mut out = Vec::new();
+        for h in &self.hands {
+            for s in &self.scenes {
+                let mut all = conds.clone();
+                for i in 0..self.random.count {
+                    let mut sd = fnv1a(&[
+                        &self.seed.to_le_bytes(),
+                        h.as_bytes(),
+                        s.as_bytes(),
+                        b"random",
+                        &(i as u64).to_le_bytes(),
+                    ]);
+                    let rho = unit(&mut sd) * self.random.rho_max_m;
+                    let beta = unit(&mut sd) * 2.0 * std::f64::consts::PI;
+                    let yaw = (unit(&mut sd) * 2.0 - 1.0) * self.random.yaw_max_deg.to_radians();
+                    all.push((
+                        format!("random{i}"),
+                        "random".into(),
+                        ObjectError {
+                            rho_m: rho,
+                            beta_rad: beta,
+                            yaw_rad: yaw,
+                        },
+                    ));
+                }
+                for (label, class, err) in &all {
+                    for r in 0..self.repeats {
+                        let id = format!("{h}/{s}/{label}/r{r}");
+                        let seed = fnv1a(&[&self.seed.to_le_bytes(), id.as_bytes()]);
+                        out.push(PlannedTrial {
+                            index: out.len(),
+                            id,
+                            hand: h.clone(),
+                            scene: s.clone(),
+                            condition: label.clone(),
+                            class: class.clone(),
+                            object_error: *err,
+                            repeat: r,
+                            seed,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// `--shard K/N`: 1-based K of N.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard, 1..=n.
+    pub k: usize,
+    /// Number of shards.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parses `K/N`.
+    pub fn parse(s: &str) -> std::result::Result<Shard, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("shard '{s}': expected K/N, e.g. 2/8"))?;
+        let (k, n): (usize, usize) = (
+            k.trim()
+                .parse()
+                .map_err(|_| format!("shard '{s}': bad K"))?,
+            n.trim()
+                .parse()
+                .map_err(|_| format!("shard '{s}': bad N"))?,
+        );
+        if n == 0 || k == 0 || k > n {
+            return Err(format!("shard '{s}': need 1 <= K <= N"));
+        }
+        Ok(Shard { k, n })
+    }
+    /// Whether trial `index` belongs to this shard (round-robin, so shards stay balanced).
+    pub fn owns(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+}

@@ -1,0 +1,266 @@
+//! Sweeps: valid self-contained MCAP logs, byte-identical reports for 1 vs 2 threads and for
+//! reruns, resume after an interruption, shard + merge = single run, and bad inputs.
+use super::util::*;
+use graspmap::sweep::{merge, run_sweep, Shard, SweepConfig, SweepSpec};
+use std::path::{Path, PathBuf};
+
+fn spec(hands: &[&str], scenes: &[&str], directions: usize) -> SweepSpec {
+    let text = serde_json::json!({
+        "version": 1, "name": "test", "hands": hands, "scenes": scenes,
+        "include_no_error": true, "rho_m": [0.05], "directions": directions, "seed": 11, "hold_test": false
+    })
+    .to_string();
+    SweepSpec::parse(&text, Path::new("test.json")).unwrap()
+}
+
+fn cfg(spec: SweepSpec, out: PathBuf, threads: usize, logs: bool) -> SweepConfig {
+    SweepConfig {
+        spec,
+        hands_dir: repo().join("hands"),
+        scenes_dir: repo().join("scenes"),
+        out,
+        threads,
+        shard: None,
+        resume: false,
+        logs,
+        progress: false,
+    }
+}
+
+fn outputs(dir: &Path) -> (String, String) {
+    (
+        std::fs::read_to_string(dir.join("summary.json")).unwrap(),
+        std::fs::read_to_string(dir.join("trials.csv")).unwrap(),
+    )
+}
+
+#[test]
+fn small_sweep_writes_valid_self_contained_mcap() {
+    let d = setup("sweep_mcap");
+    let s = spec(&["barrett", "karlsruhe"], &["small_diameter", "pinch"], 2);
+    assert_eq!(s.trials().len(), 12, "2 hands x 2 scenes x 3 conditions");
+    let o = run_sweep(&cfg(s, d.clone(), 2, true)).unwrap();
+    assert_eq!((o.planned, o.ran, o.failed), (12, 12, 0));
+    let logs: Vec<PathBuf> = std::fs::read_dir(d.join("logs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(logs.len(), 12);
+    for p in logs {
+        let bytes = std::fs::read(&p).unwrap();
+        let summary = mcap::Summary::read(&bytes)
+            .unwrap()
+            .expect("summary section");
+        let mut counts = std::collections::BTreeMap::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
+            let s: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+            assert_eq!(
+                s["type"],
+                "object",
+                "{}: schema {}",
+                p.display(),
+                schema.name
+            );
+            let _: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            *counts.entry(m.channel.topic.clone()).or_insert(0usize) += 1;
+        }
+        for one in ["/trial", "/vf", "/contacts"] {
+            assert_eq!(counts.get(one), Some(&1), "{}: {one}", p.display());
+        }
+        assert!(
+            counts["/joint_states"] > 50 && counts["/joint_states"] == counts["/tactile/palm"],
+            "{}: {counts:?}",
+            p.display()
+        );
+        assert!(
+            counts["/tf"] > counts["/joint_states"]
+                && counts["/scene"] == 2
+                && counts["/events"] >= 1
+        );
+        let names: Vec<String> = summary
+            .attachment_indexes
+            .iter()
+            .map(|a| a.name.clone())
+            .collect();
+        for want in ["hands/human/human.urdf", "hands/human/hand.json"] {
+            assert!(
+                names.iter().any(|n| n == want),
+                "{}: no attachment {want}: {names:?}",
+                p.display()
+            );
+        }
+        assert!(
+            names.iter().any(|n| n.starts_with("scenes/"))
+                && names.iter().any(|n| n.starts_with("objects/table"))
+        );
+        let md = summary
+            .metadata_indexes
+            .iter()
+            .find(|m| m.name == "graspmap")
+            .expect("graspmap metadata");
+        let md = mcap::read::metadata(&bytes, md).unwrap();
+        assert_eq!(md.metadata["rapier_version"], graspmap::log::RAPIER_VERSION);
+        assert!(md.metadata.contains_key("sweep_spec") && md.metadata.contains_key("trial_seed"));
+    }
+}
+
+#[test]
+fn reports_are_identical_for_1_and_2_threads_and_reruns() {
+    let s = spec(&["barrett"], &["small_diameter", "pinch"], 2);
+    let (a, b, c) = (setup("sweep_t1"), setup("sweep_t2"), setup("sweep_t2b"));
+    run_sweep(&cfg(s.clone(), a.clone(), 1, false)).unwrap();
+    run_sweep(&cfg(s.clone(), b.clone(), 2, false)).unwrap();
+    run_sweep(&cfg(s, c.clone(), 2, false)).unwrap();
+    assert_eq!(outputs(&a), outputs(&b), "1 vs 2 threads");
+    assert_eq!(outputs(&b), outputs(&c), "two runs");
+    assert_eq!(
+        std::fs::read(a.join("errors.svg")).unwrap(),
+        std::fs::read(b.join("errors.svg")).unwrap()
+    );
+}
+
+#[test]
+fn killed_then_resumed_sweep_equals_an_uninterrupted_one() {
+    let s = spec(&["barrett"], &["small_diameter", "pinch"], 2);
+    let (full, cut) = (setup("sweep_full"), setup("sweep_cut"));
+    run_sweep(&cfg(s.clone(), full.clone(), 2, false)).unwrap();
+    run_sweep(&cfg(s.clone(), cut.clone(), 2, false)).unwrap();
+    // Simulate a kill: two finished records gone, a half-written temp file left, no report.
+    let mut recs: Vec<PathBuf> = std::fs::read_dir(cut.join("trials"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    recs.sort();
+    for r in &recs[..2] {
+        std::fs::remove_file(r).unwrap();
+    }
+    std::fs::write(cut.join("trials").join("x.json.tmp"), "{ half").unwrap();
+    for f in ["summary.json", "trials.csv"] {
+        std::fs::remove_file(cut.join(f)).unwrap();
+    }
+    let mut c = cfg(s, cut.clone(), 2, false);
+    c.resume = true;
+    let o = run_sweep(&c).unwrap();
+    assert_eq!(
+        (o.ran, o.skipped),
+        (2, 4),
+        "only the missing trials run again"
+    );
+    assert_eq!(outputs(&full), outputs(&cut));
+}
+
+#[test]
+fn shards_merged_equal_a_single_run() {
+    let s = spec(&["barrett"], &["small_diameter", "pinch"], 2);
+    let (single, s1, s2, merged) = (
+        setup("sweep_single"),
+        setup("sweep_s1"),
+        setup("sweep_s2"),
+        setup("sweep_merged"),
+    );
+    run_sweep(&cfg(s.clone(), single.clone(), 2, false)).unwrap();
+    for (k, d) in [(1, &s1), (2, &s2)] {
+        let mut c = cfg(s.clone(), d.clone(), 1, false);
+        c.shard = Some(Shard { k, n: 2 });
+        let o = run_sweep(&c).unwrap();
+        assert_eq!(o.planned, 3);
+    }
+    // Merging one shard alone is refused: trials are missing.
+    let e = merge(&[s1.clone()], &merged).unwrap_err().to_string();
+    assert!(e.contains("is in no shard"), "{e}");
+    merge(&[s1, s2], &merged).unwrap();
+    assert_eq!(outputs(&single), outputs(&merged));
+}
+
+#[test]
+fn seeds_depend_on_the_trial_identity_only() {
+    let a = spec(&["barrett", "karlsruhe"], &["pinch"], 6).trials();
+    let b = spec(&["karlsruhe", "barrett"], &["pinch"], 6).trials();
+    for t in &a {
+        let u = b.iter().find(|u| u.id == t.id).unwrap();
+        assert_eq!(t.seed, u.seed, "{}", t.id);
+    }
+    let mut seeds: Vec<u64> = a.iter().map(|t| t.seed).collect();
+    seeds.sort();
+    seeds.dedup();
+    assert_eq!(seeds.len(), a.len(), "distinct seeds");
+    assert_eq!(Shard::parse("2/8"), Ok(Shard { k: 2, n: 8 }));
+    assert!(Shard::parse("9/8").is_err() && Shard::parse("x").is_err());
+}
+
+#[test]
+fn bad_sweep_inputs_give_clear_errors_and_leave_no_finished_trials() {
+    let d = setup("sweep_bad");
+    for (text, want) in [
+        (
+            r#"{"version": 2, "name": "x", "hands": ["barrett"], "scenes": ["pinch"]}"#,
+            "unsupported version 2",
+        ),
+        (
+            r#"{"version": 1, "name": "x", "hands": ["barrett"], "scenes": ["pinch"], "colour": 1}"#,
+            "unknown field `colour`",
+        ),
+        (
+            r#"{"version": 1, "name": "x", "hands": [], "scenes": ["pinch"]}"#,
+            "at least one hand",
+        ),
+        (
+            r#"{"version": 1, "name": "x", "hands": ["barrett"], "scenes": ["pinch"], "rho_m": [-1]}"#,
+            "finite",
+        ),
+    ] {
+        let p = write(&d, "bad.json", text);
+        let e = SweepSpec::load(&p).unwrap_err().to_string();
+        assert!(e.contains("bad.json") && e.contains(want), "{e}");
+    }
+    let out = d.join("out_unknown_hand");
+    let e = run_sweep(&cfg(
+        spec(&["shadow"], &["pinch"], 1),
+        out.clone(),
+        1,
+        false,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("unknown hand 'shadow'"), "{e}");
+    assert!(
+        !out.join("trials").exists(),
+        "nothing written for a bad configuration"
+    );
+    let e = run_sweep(&cfg(
+        spec(&["barrett"], &["no_such_scene"], 1),
+        d.join("o2"),
+        1,
+        false,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("unknown scene 'no_such_scene'"), "{e}");
+    // Unwritable output: a file where the folder should be.
+    let file = write(&d, "not_a_dir", "x");
+    let e = run_sweep(&cfg(
+        spec(&["barrett"], &["pinch"], 1),
+        file.clone(),
+        1,
+        false,
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("not_a_dir"), "{e}");
+}
+
+#[test]
+fn rapier_version_constant_matches_the_lockfile() {
+    let lock = std::fs::read_to_string(repo().join("Cargo.lock")).unwrap();
+    let want = format!(
+        "name = \"rapier3d\"\nversion = \"{}\"",
+        graspmap::log::RAPIER_VERSION
+    );
+    assert!(lock.contains(&want), "update graspmap::log::RAPIER_VERSION");
+}
