@@ -100,6 +100,53 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
             1.0 / per
         );
     }
+    // Logging cost against trial cost, one Barrett trial of the default sweep.
+    {
+        let spec = crate::sweep::SweepSpec::default_spec();
+        let cfg = crate::sweep::SweepConfig {
+            spec: spec.clone(),
+            hands_dir: hands_dir.to_path_buf(),
+            scenes_dir: objects_dir
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join("scenes"),
+            out: std::env::temp_dir(),
+            threads: 1,
+            shard: None,
+            resume: false,
+            logs: true,
+            progress: false,
+        };
+        let models = crate::sweep::run::load_models(&cfg)?;
+        let plan = spec
+            .trials()
+            .into_iter()
+            .find(|p| p.hand == "barrett" && p.scene == "large_diameter")
+            .expect("default sweep has it");
+        let sim = SimParams::default();
+        let cp = crate::execute::ControllerParams::default();
+        let reference =
+            crate::execute::run_human_reference(&models.human, &models.scenes[&plan.scene], &sim)
+                .map_err(|e| e.to_string());
+        let mut out = None;
+        let trial_s = time_per_call(5, 2, || {
+            out = Some(crate::sweep::run::run_planned(
+                &models, &plan, &reference, true, &sim, &cp,
+            ))
+        });
+        let (rec, trial) = out.expect("ran");
+        let (trial, r) = (
+            trial.expect("trial ran"),
+            reference.as_ref().expect("reference ran"),
+        );
+        let mut size = 0;
+        let log_s = time_per_call(5, 4, || {
+            size = crate::log::write_trial_log(&models, &cfg, &plan, &rec, &trial, r)
+                .expect("log")
+                .len()
+        });
+        println!("log: one trial's MCAP ({:.0} KB) in {:.1} ms = {:.1} % of the {:.1} ms trial (target < 15 %)", size as f64 / 1e3, log_s * 1e3, 100.0 * log_s / trial_s, trial_s * 1e3);
+    }
     // Full trials: approach + close + hold, perfect data.
     let human = HandModel::load(&hands_dir.join("human")).ok();
     for (h, sc) in [

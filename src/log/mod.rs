@@ -153,6 +153,7 @@ pub fn write_trial_log(
     let err = |e: mcap::McapError| Error::Sim(format!("writing the MCAP log of {}: {e}", plan.id));
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
+        .compression_level(1)
         .profile("")
         .create(std::io::Cursor::new(Vec::new()))
         .map_err(err)?;
