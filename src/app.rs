@@ -247,6 +247,21 @@ fn perfect_data_table(hands_dir: &Path, scenes_dir: &Path) -> Result<usize> {
     Ok(failed)
 }
 
+fn check_trial_id(log: &crate::replay::TrialLog, want: Option<&str>) -> Result<()> {
+    let Some(want) = want else { return Ok(()) };
+    let plan: serde_json::Value =
+        serde_json::from_str(&log.metadata["trial_plan"]).unwrap_or_default();
+    let id = plan["id"].as_str().unwrap_or_default();
+    if id == want || plan["index"].to_string() == want {
+        Ok(())
+    } else {
+        Err(Error::Usage(format!(
+            "{}: holds trial '{id}', not '{want}'",
+            log.path.display()
+        )))
+    }
+}
+
 /// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
 pub fn run(cli: Cli) -> Result<i32> {
     match &cli.command {
@@ -495,6 +510,79 @@ pub fn run(cli: Cli) -> Result<i32> {
                 shards.len(),
                 out.display()
             );
+            Ok(0)
+        }
+        Command::Inspect { logs } => {
+            for l in logs {
+                print!("{}", crate::replay::inspect(&crate::replay::read_log(l)?));
+            }
+            Ok(0)
+        }
+        Command::Replay {
+            log,
+            trial,
+            verify,
+            out,
+            hand,
+            object_error,
+            params,
+        } => {
+            let logged = crate::replay::read_log(log)?;
+            check_trial_id(&logged, trial.as_deref())?;
+            let mut changes = crate::replay::Changes {
+                hand: hand.clone(),
+                hands_dir: Some(cli.hands_dir.clone()),
+                ..Default::default()
+            };
+            if let Some(e) = object_error {
+                changes.object_error =
+                    Some(crate::execute::ObjectError::parse(e).map_err(Error::Usage)?);
+            }
+            for p in params {
+                let (k, v) = p
+                    .split_once('=')
+                    .ok_or_else(|| Error::Usage(format!("--param '{p}': expected KEY=VALUE")))?;
+                changes
+                    .params
+                    .push((k.trim().to_string(), v.trim().to_string()));
+            }
+            let r = crate::replay::replay(&logged, &changes)?;
+            for n in &r.version_notes {
+                println!("note: {n} (a difference may come from the version change)");
+            }
+            if let Some(o) = out {
+                crate::sweep::run::write_atomic(o, &r.bytes)?;
+                println!("wrote {}", o.display());
+            }
+            if *verify {
+                match crate::replay::compare_logs(&logged, &r.log) {
+                    None => {
+                        println!(
+                            "verify: {} messages on {} channels bit-identical",
+                            logged.messages.len(),
+                            crate::log::CHANNELS.len()
+                        );
+                        Ok(0)
+                    }
+                    Some(d) => {
+                        println!("verify: FAILED at t = {:.4} s, channel {} message {}, field {}: logged {} vs replayed {}", d.t, d.topic, d.sequence, d.field, d.logged, d.replayed);
+                        Ok(1)
+                    }
+                }
+            } else {
+                print!("{}", crate::replay::inspect(&r.log));
+                Ok(0)
+            }
+        }
+        Command::Export {
+            log,
+            trial,
+            what,
+            format,
+        } => {
+            let logged = crate::replay::read_log(log)?;
+            check_trial_id(&logged, trial.as_deref())?;
+            print!("{}", crate::replay::export(&logged, what, format)?);
             Ok(0)
         }
         Command::Vf {

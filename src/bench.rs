@@ -141,9 +141,17 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
         );
         let mut size = 0;
         let log_s = time_per_call(5, 4, || {
-            size = crate::log::write_trial_log(&models, &cfg, &plan, &rec, &trial, r)
-                .expect("log")
-                .len()
+            size = crate::log::write_trial_log(
+                &models,
+                &cfg,
+                &plan,
+                &rec,
+                &trial,
+                r,
+                &crate::log::LogParams::default(),
+            )
+            .expect("log")
+            .len()
         });
         println!("log: one trial's MCAP ({:.0} KB) in {:.1} ms = {:.1} % of the {:.1} ms trial (target < 15 %)", size as f64 / 1e3, log_s * 1e3, 100.0 * log_s / trial_s, trial_s * 1e3);
     }

@@ -122,6 +122,50 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Print the trial in a log and a summary of every channel.
+    Inspect {
+        /// MCAP log(s).
+        #[arg(required = true)]
+        logs: Vec<PathBuf>,
+    },
+    /// Re-simulate a logged trial from the log alone; --verify compares every message bit for
+    /// bit and reports the first divergence (exit 1 on a difference).
+    Replay {
+        /// MCAP log.
+        log: PathBuf,
+        /// Trial id to replay (a log holds one trial; checked if given).
+        #[arg(long)]
+        trial: Option<String>,
+        /// Compare the re-simulation with the log.
+        #[arg(long)]
+        verify: bool,
+        /// Write the re-simulated log here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// What-if: run the same trial with another hand (from --hands-dir).
+        #[arg(long)]
+        hand: Option<String>,
+        /// What-if: another object-pose error, RHO@BETA.
+        #[arg(long)]
+        object_error: Option<String>,
+        /// What-if: override a simulation or controller parameter, e.g. --param dt=0.002.
+        #[arg(long = "param", value_name = "KEY=VALUE")]
+        params: Vec<String>,
+    },
+    /// Export a logged trial's joint traces or contacts as CSV or JSON (stdout).
+    Export {
+        /// MCAP log.
+        log: PathBuf,
+        /// Trial id (checked if given).
+        #[arg(long)]
+        trial: Option<String>,
+        /// joints or contacts.
+        #[arg(long, default_value = "joints")]
+        what: String,
+        /// csv or json.
+        #[arg(long, default_value = "csv")]
+        format: String,
+    },
     /// Virtual-finger decomposition of a contact-set JSON (SPEC §4), optionally compared with
     /// another (e.g. hand-tagged human contacts); both in the object frame.
     Vf {

@@ -11,6 +11,8 @@ mod closing;
 mod cli;
 // Mapped execution (Algorithm 1), human references, replanning, determinism.
 mod execute;
+// Replay, verify, inspect, export of MCAP trial logs.
+mod replay;
 // Sweeps, MCAP logs, resume, shards.
 mod sweep;
 // Virtual-finger evaluation (SPEC §4) against hand-computed values.

@@ -139,6 +139,18 @@ fn attach_name(path: &Path) -> String {
     }
 }
 
+/// The parameters a trial ran with, recorded in the log's metadata, plus extra entries (a
+/// replay records what it changed).
+#[derive(Clone, Debug, Default)]
+pub struct LogParams {
+    /// Physics parameters.
+    pub sim: crate::sim::SimParams,
+    /// Controller parameters.
+    pub controller: crate::execute::ControllerParams,
+    /// Extra metadata entries.
+    pub extra: BTreeMap<String, String>,
+}
+
 /// Builds the MCAP bytes of one trial.
 pub fn write_trial_log(
     models: &SweepModels,
@@ -147,6 +159,7 @@ pub fn write_trial_log(
     rec: &TrialRecord,
     t: &Trial,
     reference: &Trial,
+    params: &LogParams,
 ) -> Result<Vec<u8>> {
     let hand = &models.hands[&plan.hand];
     let scene = &models.scenes[&plan.scene];
@@ -413,12 +426,15 @@ pub fn write_trial_log(
     md.insert("config_hash".to_string(), models.config_hash.clone());
     md.insert(
         "sim_params".to_string(),
-        serde_json::to_string(&crate::sim::SimParams::default()).unwrap_or_default(),
+        serde_json::to_string(&params.sim).unwrap_or_default(),
     );
     md.insert(
         "controller_params".to_string(),
-        serde_json::to_string(&crate::execute::ControllerParams::default()).unwrap_or_default(),
+        serde_json::to_string(&params.controller).unwrap_or_default(),
     );
+    for (k, v) in &params.extra {
+        md.insert(k.clone(), v.clone());
+    }
     w.write_metadata(&mcap::records::Metadata {
         name: "graspmap".into(),
         metadata: md,

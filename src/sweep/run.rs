@@ -311,7 +311,19 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
                 if cfg.logs {
                     if let (Some(t), Ok(r)) = (&trial, &refs[&p.scene]) {
                         let path = logs_dir.join(format!("{}.mcap", TrialRecord::file_stem(&p.id)));
-                        let bytes = crate::log::write_trial_log(&models, cfg, p, &rec, t, r)?;
+                        let bytes = crate::log::write_trial_log(
+                            &models,
+                            cfg,
+                            p,
+                            &rec,
+                            t,
+                            r,
+                            &crate::log::LogParams {
+                                sim,
+                                controller: cp,
+                                extra: Default::default(),
+                            },
+                        )?;
                         write_atomic(&path, &bytes)?;
                     }
                 }

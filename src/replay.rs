@@ -1,0 +1,593 @@
+//! Replay, verify, inspect and export logged trials. A log carries everything needed: the
+//! input files as attachments (extracted into a private temporary folder with their repository
+//! layout), the sweep spec, the trial plan and the parameters in its metadata. Replaying runs
+//! the same code path as the sweep and rebuilds the log; `--verify` compares every message.
+
+use crate::error::{Error, Result};
+use crate::execute::ControllerParams;
+use crate::log::{LogParams, CHANNELS};
+use crate::sim::SimParams;
+use crate::sweep::run::{load_models, run_planned, SweepConfig};
+use crate::sweep::spec::{PlannedTrial, SweepSpec};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// One message of a log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoggedMessage {
+    /// Topic.
+    pub topic: String,
+    /// Sequence number within the channel.
+    pub sequence: u32,
+    /// Log time, ns.
+    pub log_time: u64,
+    /// JSON payload.
+    pub data: Vec<u8>,
+}
+
+/// A graspmap trial log, read and checked.
+#[derive(Clone, Debug)]
+pub struct TrialLog {
+    /// The file.
+    pub path: PathBuf,
+    /// `graspmap` metadata.
+    pub metadata: BTreeMap<String, String>,
+    /// Attachments: (name, bytes).
+    pub attachments: Vec<(String, Vec<u8>)>,
+    /// Messages in file order.
+    pub messages: Vec<LoggedMessage>,
+}
+
+/// Reads a log; truncated, empty, foreign (not graspmap) and wrong-schema files are errors.
+pub fn read_log(path: &Path) -> Result<TrialLog> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        err: e,
+    })?;
+    let bad = |r: String| Error::parse(path, r);
+    if bytes.is_empty() {
+        return Err(bad("empty file, not an MCAP log".into()));
+    }
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| bad(format!("not a readable MCAP file (truncated?): {e}")))?
+        .ok_or_else(|| {
+            bad("MCAP file without a summary section (truncated or not finished)".into())
+        })?;
+    let md_index = summary
+        .metadata_indexes
+        .iter()
+        .find(|m| m.name == "graspmap")
+        .ok_or_else(|| bad("not a graspmap log: no 'graspmap' metadata".into()))?;
+    let metadata = mcap::read::metadata(&bytes, md_index)
+        .map_err(|e| bad(format!("metadata: {e}")))?
+        .metadata;
+    for key in [
+        "sweep_spec",
+        "trial_plan",
+        "sim_params",
+        "controller_params",
+    ] {
+        if !metadata.contains_key(key) {
+            return Err(bad(format!("graspmap metadata lacks '{key}'")));
+        }
+    }
+    let mut messages = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(format!("messages: {e}")))? {
+        let m = m.map_err(|e| bad(format!("message stream (truncated?): {e}")))?;
+        let want = CHANNELS
+            .iter()
+            .find(|(t, _)| *t == m.channel.topic)
+            .map(|(_, s)| *s);
+        let have = m
+            .channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        if want != Some(have.as_str()) {
+            return Err(bad(format!("channel '{}' has schema '{have}', expected {:?}: wrong schema or not a graspmap log", m.channel.topic, want)));
+        }
+        messages.push(LoggedMessage {
+            topic: m.channel.topic.clone(),
+            sequence: m.sequence,
+            log_time: m.log_time,
+            data: m.data.to_vec(),
+        });
+    }
+    let mut attachments = Vec::new();
+    for a in &summary.attachment_indexes {
+        let at = mcap::read::attachment(&bytes, a)
+            .map_err(|e| bad(format!("attachment '{}': {e}", a.name)))?;
+        attachments.push((at.name.clone(), at.data.to_vec()));
+    }
+    Ok(TrialLog {
+        path: path.to_path_buf(),
+        metadata,
+        attachments,
+        messages,
+    })
+}
+
+/// What to change in a replay (what-if studies); empty = replay as logged.
+#[derive(Clone, Debug, Default)]
+pub struct Changes {
+    /// Another hand (loaded from `hands_dir`, not from the log).
+    pub hand: Option<String>,
+    /// Hands folder for `hand`.
+    pub hands_dir: Option<PathBuf>,
+    /// Another object-pose error.
+    pub object_error: Option<crate::execute::ObjectError>,
+    /// `key=value` overrides of simulation (`SimParams`) or controller (`ControllerParams`) fields.
+    pub params: Vec<(String, String)>,
+}
+
+impl Changes {
+    fn is_empty(&self) -> bool {
+        self.hand.is_none() && self.object_error.is_none() && self.params.is_empty()
+    }
+    fn describe(&self) -> String {
+        let mut v = Vec::new();
+        if let Some(h) = &self.hand {
+            v.push(format!("hand={h}"));
+        }
+        if let Some(e) = &self.object_error {
+            v.push(format!(
+                "object_error={}mm@{}deg",
+                e.rho_m * 1e3,
+                e.beta_rad.to_degrees()
+            ));
+        }
+        for (k, x) in &self.params {
+            v.push(format!("{k}={x}"));
+        }
+        v.join(", ")
+    }
+}
+
+fn set_field<T: serde::Serialize + serde::de::DeserializeOwned>(
+    v: &T,
+    key: &str,
+    value: &str,
+) -> Option<std::result::Result<T, String>> {
+    let mut j = serde_json::to_value(v).ok()?;
+    let obj = j.as_object_mut()?;
+    obj.get(key)?;
+    let parsed: Value = serde_json::from_str(value).unwrap_or(Value::String(value.to_string()));
+    obj.insert(key.to_string(), parsed);
+    Some(serde_json::from_value(j).map_err(|e| format!("--param {key}={value}: {e}")))
+}
+
+/// Result of a replay.
+pub struct Replayed {
+    /// The new log's bytes.
+    pub bytes: Vec<u8>,
+    /// The new log, parsed.
+    pub log: TrialLog,
+    /// Version notes (logged vs running graspmap/rapier), empty when equal.
+    pub version_notes: Vec<String>,
+}
+
+/// Re-simulates a logged trial from the log alone (plus `changes`).
+pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
+    let p = &log.path;
+    let md = &log.metadata;
+    let spec: SweepSpec = serde_json::from_str(&md["sweep_spec"])
+        .map_err(|e| Error::parse(p, format!("metadata sweep_spec: {e}")))?;
+    let mut plan: PlannedTrial = serde_json::from_str(&md["trial_plan"])
+        .map_err(|e| Error::parse(p, format!("metadata trial_plan: {e}")))?;
+    let mut sim: SimParams = serde_json::from_str(&md["sim_params"])
+        .map_err(|e| Error::parse(p, format!("metadata sim_params: {e}")))?;
+    let mut cp: ControllerParams = serde_json::from_str(&md["controller_params"])
+        .map_err(|e| Error::parse(p, format!("metadata controller_params: {e}")))?;
+    for (k, v) in &changes.params {
+        if let Some(r) = set_field(&sim, k, v) {
+            sim = r.map_err(Error::Usage)?;
+        } else if let Some(r) = set_field(&cp, k, v) {
+            cp = r.map_err(Error::Usage)?;
+        } else {
+            return Err(Error::Usage(format!(
+                "--param {k}: no such simulation or controller parameter"
+            )));
+        }
+    }
+    sim.validate().map_err(Error::Usage)?;
+    // Extract the attachments into a private folder with their repository layout.
+    let dir = std::env::temp_dir().join(format!(
+        "graspmap-replay-{}-{:x}",
+        std::process::id(),
+        crate::sweep::spec::fnv1a(&[
+            p.display().to_string().as_bytes(),
+            changes.describe().as_bytes()
+        ])
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    for (name, data) in &log.attachments {
+        if name.contains("..") || name.starts_with('/') {
+            return Err(Error::parse(
+                p,
+                format!("attachment name '{name}' is not a relative path"),
+            ));
+        }
+        let f = dir.join(name);
+        if let Some(parent) = f.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::Io {
+                path: parent.to_path_buf(),
+                err: e,
+            })?;
+        }
+        std::fs::write(&f, data).map_err(|e| Error::Io {
+            path: f.clone(),
+            err: e,
+        })?;
+    }
+    let mut spec_run = spec.clone();
+    let mut hands_dir = dir.join("hands");
+    if let Some(h) = &changes.hand {
+        plan.hand = h.clone();
+        spec_run.hands = vec![h.clone()];
+        if let Some(hd) = &changes.hands_dir {
+            // The new hand comes from the user's folder; the human hand stays the logged one.
+            let src = crate::model::hand::resolve_hand_dir(hd, h)?;
+            let dst = dir.join("hands").join(h);
+            std::fs::create_dir_all(&dst).map_err(|e| Error::Io {
+                path: dst.clone(),
+                err: e,
+            })?;
+            for e in std::fs::read_dir(&src)
+                .map_err(|e| Error::Io {
+                    path: src.clone(),
+                    err: e,
+                })?
+                .filter_map(|e| e.ok())
+            {
+                if e.path().is_file() {
+                    let to = dst.join(e.file_name());
+                    std::fs::copy(e.path(), &to).map_err(|er| Error::Io { path: to, err: er })?;
+                }
+            }
+        }
+    } else {
+        spec_run.hands = vec![plan.hand.clone()];
+    }
+    spec_run.scenes = vec![plan.scene.clone()];
+    if let Some(e) = changes.object_error {
+        plan.object_error = e;
+    }
+    if !hands_dir.join(&plan.hand).join("hand.json").is_file() {
+        hands_dir = dir.join("hands");
+    }
+    // The configuration hash covers the spec: hash with the logged spec for an unchanged replay.
+    let cfg = SweepConfig {
+        spec: if changes.is_empty() {
+            spec.clone()
+        } else {
+            spec_run.clone()
+        },
+        hands_dir,
+        scenes_dir: dir.join("scenes"),
+        out: dir.clone(),
+        threads: 1,
+        shard: None,
+        resume: false,
+        logs: true,
+        progress: false,
+    };
+    let mut cfg_models = cfg.clone();
+    cfg_models.spec = spec_run;
+    let mut models = load_models(&cfg_models)?;
+    if changes.is_empty() {
+        models.config_hash = md.get("config_hash").cloned().unwrap_or(models.config_hash);
+    }
+    let reference =
+        crate::execute::run_human_reference(&models.human, &models.scenes[&plan.scene], &sim)
+            .map_err(|e| e.to_string());
+    let (rec, trial) = run_planned(&models, &plan, &reference, spec.hold_test, &sim, &cp);
+    let trial = trial.ok_or_else(|| {
+        Error::Sim(format!(
+            "replay of {} failed: {}",
+            plan.id,
+            rec.error.clone().unwrap_or_default()
+        ))
+    })?;
+    let r = reference.map_err(Error::Sim)?;
+    let mut extra = BTreeMap::new();
+    if !changes.is_empty() {
+        extra.insert("replay_of".to_string(), p.display().to_string());
+        extra.insert("replay_changes".to_string(), changes.describe());
+    }
+    let bytes = crate::log::write_trial_log(
+        &models,
+        &cfg,
+        &plan,
+        &rec,
+        &trial,
+        &r,
+        &LogParams {
+            sim,
+            controller: cp,
+            extra,
+        },
+    )?;
+    let _ = std::fs::remove_dir_all(&dir);
+    let tmp = std::env::temp_dir().join(format!("graspmap-replayed-{}.mcap", std::process::id()));
+    std::fs::write(&tmp, &bytes).map_err(|e| Error::Io {
+        path: tmp.clone(),
+        err: e,
+    })?;
+    let mut new_log = read_log(&tmp)?;
+    let _ = std::fs::remove_file(&tmp);
+    new_log.path = p.clone();
+    let mut version_notes = Vec::new();
+    for (k, now) in [
+        ("graspmap_version", env!("CARGO_PKG_VERSION")),
+        ("rapier_version", crate::log::RAPIER_VERSION),
+    ] {
+        if let Some(then) = md.get(k) {
+            if then != now {
+                version_notes.push(format!("{k}: logged {then}, running {now}"));
+            }
+        }
+    }
+    Ok(Replayed {
+        bytes,
+        log: new_log,
+        version_notes,
+    })
+}
+
+/// The first difference between a logged and a re-simulated log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// Channel.
+    pub topic: String,
+    /// Message sequence number.
+    pub sequence: u32,
+    /// Time, s.
+    pub t: f64,
+    /// JSON path of the first differing field.
+    pub field: String,
+    /// Logged value.
+    pub logged: String,
+    /// Re-simulated value.
+    pub replayed: String,
+}
+
+fn first_diff(a: &Value, b: &Value, path: &str) -> Option<(String, String, String)> {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                (Some(u), Some(v)) => first_diff(u, v, &format!("{path}.{k}")),
+                (u, v) => Some((format!("{path}.{k}"), format!("{u:?}"), format!("{v:?}"))),
+            })
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            if x.len() != y.len() {
+                return Some((
+                    format!("{path}.len"),
+                    x.len().to_string(),
+                    y.len().to_string(),
+                ));
+            }
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (u, v))| first_diff(u, v, &format!("{path}[{i}]")))
+        }
+        _ if a == b => None,
+        _ => Some((path.to_string(), a.to_string(), b.to_string())),
+    }
+}
+
+/// Compares every message of two logs, channel by channel in order; `None` when bit-identical.
+pub fn compare_logs(logged: &TrialLog, replayed: &TrialLog) -> Option<Divergence> {
+    let by_topic = |l: &TrialLog| {
+        let mut m: BTreeMap<String, Vec<LoggedMessage>> = BTreeMap::new();
+        for x in &l.messages {
+            m.entry(x.topic.clone()).or_default().push(x.clone());
+        }
+        m
+    };
+    let (a, b) = (by_topic(logged), by_topic(replayed));
+    let mut earliest: Option<Divergence> = None;
+    for (topic, _) in CHANNELS {
+        let (xs, ys) = (
+            a.get(topic).cloned().unwrap_or_default(),
+            b.get(topic).cloned().unwrap_or_default(),
+        );
+        for i in 0..xs.len().max(ys.len()) {
+            let d = match (xs.get(i), ys.get(i)) {
+                (Some(x), Some(y)) if x.data == y.data && x.log_time == y.log_time => continue,
+                (Some(x), Some(y)) => {
+                    let (u, v): (Value, Value) = (
+                        serde_json::from_slice(&x.data).unwrap_or(Value::Null),
+                        serde_json::from_slice(&y.data).unwrap_or(Value::Null),
+                    );
+                    let (field, l, r) = first_diff(&u, &v, "").unwrap_or_else(|| {
+                        (
+                            "log_time".into(),
+                            x.log_time.to_string(),
+                            y.log_time.to_string(),
+                        )
+                    });
+                    Divergence {
+                        topic: topic.to_string(),
+                        sequence: x.sequence,
+                        t: x.log_time as f64 * 1e-9,
+                        field,
+                        logged: l,
+                        replayed: r,
+                    }
+                }
+                (Some(x), None) => Divergence {
+                    topic: topic.to_string(),
+                    sequence: x.sequence,
+                    t: x.log_time as f64 * 1e-9,
+                    field: "(message)".into(),
+                    logged: "present".into(),
+                    replayed: "missing".into(),
+                },
+                (None, Some(y)) => Divergence {
+                    topic: topic.to_string(),
+                    sequence: y.sequence,
+                    t: y.log_time as f64 * 1e-9,
+                    field: "(message)".into(),
+                    logged: "missing".into(),
+                    replayed: "present".into(),
+                },
+                (None, None) => continue,
+            };
+            if earliest.as_ref().is_none_or(|e| d.t < e.t) {
+                earliest = Some(d);
+            }
+            break;
+        }
+    }
+    earliest
+}
+
+/// `inspect`: the trial and a summary of every channel.
+pub fn inspect(log: &TrialLog) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let md = &log.metadata;
+    let _ = writeln!(
+        s,
+        "{}: graspmap {} / rapier {}, config {}",
+        log.path.display(),
+        md.get("graspmap_version")
+            .map(String::as_str)
+            .unwrap_or("?"),
+        md.get("rapier_version").map(String::as_str).unwrap_or("?"),
+        md.get("config_hash").map(String::as_str).unwrap_or("?")
+    );
+    if let Some(c) = md.get("replay_changes") {
+        let _ = writeln!(
+            s,
+            "  replay of {} with {c}",
+            md.get("replay_of").map(String::as_str).unwrap_or("?")
+        );
+    }
+    if let Some(t) = log.messages.iter().find(|m| m.topic == "/trial") {
+        let v: Value = serde_json::from_slice(&t.data).unwrap_or(Value::Null);
+        let r = &v["record"];
+        let _ = writeln!(
+            s,
+            "  {:<45} {:<8} {:<15} {:>8} {:>8} {:>7} {:>4} {:>5}",
+            "trial", "status", "preshape", "pos mm", "ori deg", "VF r/h", "rp", "hold"
+        );
+        let f = |x: &Value| x.as_f64().map(|v| format!("{v:.1}")).unwrap_or("-".into());
+        let _ = writeln!(
+            s,
+            "  {:<45} {:<8} {:<15} {:>8} {:>8} {:>7} {:>4} {:>5}",
+            r["plan"]["id"].as_str().unwrap_or("?"),
+            r["status"].as_str().unwrap_or("?"),
+            r["preshape"].as_str().unwrap_or(""),
+            f(&r["position_error_mm"]),
+            f(&r["orientation_error_deg"]),
+            format!("{}/{}", r["robot_vfs"], r["human_vfs"]),
+            r["replans"],
+            r["held"]
+                .as_bool()
+                .map(|h| if h { "yes" } else { "no" })
+                .unwrap_or("-")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  {:<15} {:>8} {:>10} {:>10}  schema",
+        "channel", "messages", "first s", "last s"
+    );
+    for (topic, schema) in CHANNELS {
+        let ms: Vec<&LoggedMessage> = log.messages.iter().filter(|m| m.topic == topic).collect();
+        let a = ms.iter().map(|m| m.log_time).min().unwrap_or(0) as f64 * 1e-9;
+        let b = ms.iter().map(|m| m.log_time).max().unwrap_or(0) as f64 * 1e-9;
+        let _ = writeln!(
+            s,
+            "  {topic:<15} {:>8} {a:>10.3} {b:>10.3}  {schema}",
+            ms.len()
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  attachments: {}",
+        log.attachments
+            .iter()
+            .map(|(n, _)| n.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    s
+}
+
+/// `export`: joint traces or contacts as CSV or JSON.
+pub fn export(log: &TrialLog, what: &str, format: &str) -> Result<String> {
+    let msgs: Vec<Value> = log
+        .messages
+        .iter()
+        .filter(|m| {
+            m.topic
+                == if what == "contacts" {
+                    "/contacts"
+                } else {
+                    "/joint_states"
+                }
+        })
+        .filter_map(|m| serde_json::from_slice(&m.data).ok())
+        .collect();
+    if !matches!(what, "joints" | "contacts") || !matches!(format, "csv" | "json") {
+        return Err(Error::Usage(format!(
+            "export: --what joints|contacts and --format csv|json (got {what}, {format})"
+        )));
+    }
+    if format == "json" {
+        return Ok(
+            serde_json::to_string_pretty(&msgs).map_err(|e| Error::Sim(e.to_string()))? + "\n",
+        );
+    }
+    let mut s = String::new();
+    if what == "joints" {
+        if let Some(first) = msgs.first() {
+            let names: Vec<String> = first["name"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_str().map(String::from))
+                        .collect()
+                })
+                .unwrap_or_default();
+            s.push_str(&format!("t,{}\n", names.join(",")));
+        }
+        for m in &msgs {
+            let q: Vec<String> = m["position"]
+                .as_array()
+                .map(|a| a.iter().map(|x| x.to_string()).collect())
+                .unwrap_or_default();
+            s.push_str(&format!("{},{}\n", m["t"], q.join(",")));
+        }
+    } else {
+        s.push_str("t,link,finger,x,y,z,nx,ny,nz,force_n\n");
+        for m in &msgs {
+            for c in m["contacts"].as_array().cloned().unwrap_or_default() {
+                let a = |k: &str, i: usize| c[k][i].to_string();
+                s.push_str(&format!(
+                    "{},{},{},{},{},{},{},{},{},{}\n",
+                    m["t"],
+                    c["link"].as_str().unwrap_or(""),
+                    c["finger"].as_str().unwrap_or(""),
+                    a("point", 0),
+                    a("point", 1),
+                    a("point", 2),
+                    a("normal", 0),
+                    a("normal", 1),
+                    a("normal", 2),
+                    c["force_n"]
+                ));
+            }
+        }
+    }
+    Ok(s)
+}

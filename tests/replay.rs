@@ -1,0 +1,316 @@
+//! Replay from the log alone: every trial of a small sweep verifies bit for bit in a folder
+//! without the repository's files; an altered message is caught and named; broken or foreign
+//! files are clear errors; what-if replays record their change; export works.
+use super::util::*;
+use graspmap::replay::{read_log, replay, Changes};
+use graspmap::sweep::{run_sweep, SweepConfig, SweepSpec};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn small_sweep_logs(test: &str) -> Vec<PathBuf> {
+    let d = setup(test);
+    let text = r#"{"version": 1, "name": "replay", "hands": ["barrett"], "scenes": ["small_diameter", "pinch"], "rho_m": [0.05], "directions": 1, "seed": 3}"#;
+    let spec = SweepSpec::parse(text, Path::new("t.json")).unwrap();
+    let cfg = SweepConfig {
+        spec,
+        hands_dir: repo().join("hands"),
+        scenes_dir: repo().join("scenes"),
+        out: d.join("out"),
+        threads: 2,
+        shard: None,
+        resume: false,
+        logs: true,
+        progress: false,
+    };
+    run_sweep(&cfg).unwrap();
+    // Move the logs away from anything the repository provides.
+    let away = d.join("elsewhere");
+    std::fs::create_dir_all(&away).unwrap();
+    let mut logs = vec![];
+    for e in std::fs::read_dir(d.join("out/logs")).unwrap() {
+        let p = e.unwrap().path();
+        let to = away.join(p.file_name().unwrap());
+        std::fs::copy(&p, &to).unwrap();
+        logs.push(to);
+    }
+    logs.sort();
+    logs
+}
+
+fn graspmap_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Rewrites a log, passing every message through `edit(topic, sequence, data)`.
+fn rewrite(src: &Path, dst: &Path, edit: impl Fn(&str, u32, &[u8]) -> Vec<u8>) {
+    let bytes = std::fs::read(src).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let mut w = mcap::WriteOptions::new()
+        .create(std::io::BufWriter::new(std::fs::File::create(dst).unwrap()))
+        .unwrap();
+    let mut ids = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let id = *ids.entry(m.channel.topic.clone()).or_insert_with(|| {
+            let s = m.channel.schema.as_ref().unwrap();
+            let sid = w.add_schema(&s.name, &s.encoding, &s.data).unwrap();
+            w.add_channel(
+                sid,
+                &m.channel.topic,
+                &m.channel.message_encoding,
+                &BTreeMap::new(),
+            )
+            .unwrap()
+        });
+        let data = edit(&m.channel.topic, m.sequence, &m.data);
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: id,
+                sequence: m.sequence,
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+            },
+            &data,
+        )
+        .unwrap();
+    }
+    for mi in &summary.metadata_indexes {
+        w.write_metadata(&mcap::read::metadata(&bytes, mi).unwrap())
+            .unwrap();
+    }
+    for ai in &summary.attachment_indexes {
+        let a = mcap::read::attachment(&bytes, ai).unwrap();
+        w.attach(&mcap::Attachment {
+            log_time: a.log_time,
+            create_time: a.create_time,
+            name: a.name.clone(),
+            media_type: a.media_type.clone(),
+            data: Cow::Owned(a.data.to_vec()),
+        })
+        .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn every_trial_of_a_small_sweep_replays_bit_identically_from_the_log_alone() {
+    let logs = small_sweep_logs("replay_all");
+    assert_eq!(logs.len(), 4);
+    let dir = logs[0].parent().unwrap();
+    for l in &logs {
+        let (code, out, err) = graspmap_in(
+            dir,
+            &[
+                "--hands-dir",
+                "/nonexistent",
+                "replay",
+                l.to_str().unwrap(),
+                "--verify",
+            ],
+        );
+        assert_eq!(code, 0, "{}: {out}{err}", l.display());
+        assert!(out.contains("bit-identical"), "{out}");
+    }
+}
+
+#[test]
+fn an_altered_contact_message_fails_verification_and_is_named() {
+    let logs = small_sweep_logs("replay_altered");
+    let bad = logs[0].with_file_name("altered.mcap");
+    rewrite(&logs[0], &bad, |topic, _, data| {
+        if topic != "/contacts" {
+            return data.to_vec();
+        }
+        let mut v: serde_json::Value = serde_json::from_slice(data).unwrap();
+        let f = v["contacts"][0]["force_n"].as_f64().unwrap();
+        v["contacts"][0]["force_n"] = serde_json::json!(f + 1.0);
+        serde_json::to_vec(&v).unwrap()
+    });
+    let (code, out, _) = graspmap_in(
+        bad.parent().unwrap(),
+        &["replay", bad.to_str().unwrap(), "--verify"],
+    );
+    assert_eq!(code, 1, "{out}");
+    assert!(
+        out.contains("channel /contacts") && out.contains(".contacts[0].force_n"),
+        "{out}"
+    );
+    // The unaltered copy still verifies through the library as well.
+    let logged = read_log(&logs[0]).unwrap();
+    let r = replay(&logged, &Changes::default()).unwrap();
+    assert_eq!(graspmap::replay::compare_logs(&logged, &r.log), None);
+}
+
+#[test]
+fn broken_and_foreign_files_are_clear_errors() {
+    let logs = small_sweep_logs("replay_bad");
+    let d = logs[0].parent().unwrap().to_path_buf();
+    let empty = write(&d, "empty.mcap", "");
+    assert!(read_log(&empty)
+        .unwrap_err()
+        .to_string()
+        .contains("empty file"));
+    let bytes = std::fs::read(&logs[0]).unwrap();
+    let cut = d.join("truncated.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let e = read_log(&cut).unwrap_err().to_string();
+    assert!(e.contains("truncated.mcap"), "{e}");
+    let text = write(&d, "text.mcap", "hello, not mcap");
+    assert!(read_log(&text)
+        .unwrap_err()
+        .to_string()
+        .contains("text.mcap"));
+    // A valid MCAP from someone else.
+    let foreign = d.join("foreign.mcap");
+    {
+        let mut w = mcap::WriteOptions::new()
+            .create(std::io::BufWriter::new(
+                std::fs::File::create(&foreign).unwrap(),
+            ))
+            .unwrap();
+        let s = w
+            .add_schema("x.Y", "jsonschema", br#"{"type":"object"}"#)
+            .unwrap();
+        let c = w.add_channel(s, "/foo", "json", &BTreeMap::new()).unwrap();
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: c,
+                sequence: 1,
+                log_time: 0,
+                publish_time: 0,
+            },
+            b"{}",
+        )
+        .unwrap();
+        w.finish().unwrap();
+    }
+    assert!(read_log(&foreign)
+        .unwrap_err()
+        .to_string()
+        .contains("not a graspmap log"));
+    // graspmap metadata but a channel with the wrong schema.
+    let wrong = d.join("wrong_schema.mcap");
+    {
+        let bytes = std::fs::read(&logs[0]).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let mut w = mcap::WriteOptions::new()
+            .create(std::io::BufWriter::new(
+                std::fs::File::create(&wrong).unwrap(),
+            ))
+            .unwrap();
+        let s = w
+            .add_schema("not.Trial", "jsonschema", br#"{"type":"object"}"#)
+            .unwrap();
+        let c = w
+            .add_channel(s, "/trial", "json", &BTreeMap::new())
+            .unwrap();
+        w.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: c,
+                sequence: 1,
+                log_time: 0,
+                publish_time: 0,
+            },
+            b"{}",
+        )
+        .unwrap();
+        for mi in &summary.metadata_indexes {
+            w.write_metadata(&mcap::read::metadata(&bytes, mi).unwrap())
+                .unwrap();
+        }
+        w.finish().unwrap();
+    }
+    assert!(read_log(&wrong)
+        .unwrap_err()
+        .to_string()
+        .contains("wrong schema"));
+    let (code, _, err) = graspmap_in(&d, &["replay", "truncated.mcap", "--verify"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("truncated.mcap"), "{err}");
+}
+
+#[test]
+fn what_if_replay_records_the_change_and_export_works() {
+    let logs = small_sweep_logs("replay_whatif");
+    let l = &logs[0];
+    let d = l.parent().unwrap();
+    let out = d.join("whatif.mcap");
+    let (code, text, err) = graspmap_in(
+        d,
+        &[
+            "replay",
+            l.to_str().unwrap(),
+            "--object-error",
+            "5cm@90deg",
+            "--param",
+            "hand_friction=0.5",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 0, "{text}{err}");
+    let new = read_log(&out).unwrap();
+    let ch = &new.metadata["replay_changes"];
+    assert!(
+        ch.contains("object_error=50mm@90deg") && ch.contains("hand_friction=0.5"),
+        "{ch}"
+    );
+    assert!(new.metadata["sim_params"].contains("\"hand_friction\":0.5"));
+    let (code, _, err) = graspmap_in(d, &["replay", l.to_str().unwrap(), "--param", "no_such=1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no_such"), "{err}");
+    let (code, csv, _) = graspmap_in(
+        d,
+        &[
+            "export",
+            l.to_str().unwrap(),
+            "--what",
+            "joints",
+            "--format",
+            "csv",
+        ],
+    );
+    assert_eq!(code, 0);
+    let rows = csv.lines().count();
+    let n = read_log(l)
+        .unwrap()
+        .messages
+        .iter()
+        .filter(|m| m.topic == "/joint_states")
+        .count();
+    assert!(
+        csv.starts_with("t,") && rows == n + 1,
+        "{rows} rows for {n} messages"
+    );
+    let (code, json, _) = graspmap_in(
+        d,
+        &[
+            "export",
+            l.to_str().unwrap(),
+            "--what",
+            "contacts",
+            "--format",
+            "json",
+        ],
+    );
+    assert_eq!(code, 0);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v[0]["contacts"].as_array().unwrap().len() > 0);
+    let (code, text, _) = graspmap_in(d, &["inspect", l.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        text.contains("/joint_states") && text.contains("barrett/"),
+        "{text}"
+    );
+}
