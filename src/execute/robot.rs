@@ -289,7 +289,7 @@ pub fn start_pose(
     entry: &MappingEntry,
     cp: &ControllerParams,
 ) -> Result<Pose> {
-    let (palm0, a, goal) = plan_frame(task, entry, cp);
+    let (palm0, _, a, goal) = plan_frame(task, entry, cp);
     let back = cp.approach_distance_m + reach_along_normal(hand, hand.preshape(&entry.preshape)?);
     Ok(palm_pose_to_base(
         hand,
@@ -297,9 +297,14 @@ pub fn start_pose(
     ))
 }
 
-fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> (Pose, Vec3, Vec3) {
+/// Palm pose on the believed object, approach (kind and vector) and the goal of the approach.
+fn plan_frame(
+    task: &RobotTask,
+    entry: &MappingEntry,
+    cp: &ControllerParams,
+) -> (Pose, Approach, Vec3, Vec3) {
     let palm = task.believed_world_t_object * task.object_t_palm;
-    let (_, a) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
+    let (approach, a) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
     let mut goal = palm.translation;
     if !entry.volar {
         // p − δ, generalised: put the robot's grasp centre (palm frame: xy offset, z = δ, so
@@ -308,7 +313,7 @@ fn plan_frame(task: &RobotTask, entry: &MappingEntry, cp: &ControllerParams) -> 
             crate::math::vec3(task.human_grasp_centre_m) - crate::math::vec3(entry.grasp_centre_m);
         goal += palm.rotation * d;
     }
-    (palm, a, goal)
+    (palm, approach, a, goal)
 }
 
 /// Runs Algorithm 1 (SPEC §3) on the robot interface. The world must have been built with the
@@ -327,8 +332,7 @@ pub fn execute(
         ))
     })?;
     let pre = hand.preshape(&entry.preshape)?;
-    let (palm, a, mut goal) = plan_frame(task, entry, cp);
-    let (approach, _) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
+    let (palm, approach, a, mut goal) = plan_frame(task, entry, cp);
     let rot = palm.rotation;
     let at = |p: Vec3| Pose::from_parts(p, rot);
     let dt = sim.dt;

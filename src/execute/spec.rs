@@ -90,6 +90,7 @@ pub struct TrialSpec {
     #[serde(default = "yes")]
     pub hold_test: bool,
 }
-fn yes() -> bool {
+/// serde default `true`.
+pub(crate) fn yes() -> bool {
     true
 }

@@ -234,15 +234,15 @@ impl SimWorld {
         self.steps += 1;
     }
 
+    /// The hand's multibody (all hand joints live in one).
+    fn hand_multibody(&self) -> Option<&Multibody> {
+        let h = self.hand.joint.iter().flatten().next()?;
+        self.pw.multibody_joints.get(*h).map(|(mb, _)| mb)
+    }
+
     fn multibody_non_finite(&self) -> bool {
-        self.hand
-            .joint
-            .iter()
-            .flatten()
-            .next()
-            .and_then(|h| self.pw.multibody_joints.get(*h))
-            .map(|(mb, _)| mb.generalized_velocity().iter().any(|v| !v.is_finite()))
-            .unwrap_or(false)
+        self.hand_multibody()
+            .is_some_and(|mb| mb.generalized_velocity().iter().any(|v| !v.is_finite()))
     }
 
     /// Current joint value of a movable hand joint, rad or m.
@@ -302,14 +302,7 @@ impl SimWorld {
 
     /// Number of active DoF couplings on the hand.
     pub fn coupling_count(&self) -> usize {
-        self.hand
-            .joint
-            .iter()
-            .flatten()
-            .next()
-            .and_then(|h| self.pw.multibody_joints.get(*h))
-            .map(|(mb, _)| mb.couplings().len())
-            .unwrap_or(0)
+        self.hand_multibody().map_or(0, |mb| mb.couplings().len())
     }
 
     /// Moves the wrist kinematically towards `world_t_base` over the next step.

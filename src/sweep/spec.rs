@@ -2,6 +2,7 @@
 //! stable ids and seeds.
 
 use crate::error::{Error, Result};
+use crate::execute::spec::yes;
 use crate::execute::ObjectError;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -63,9 +64,6 @@ pub struct SweepSpec {
     /// Hold test after closing.
     #[serde(default = "yes")]
     pub hold_test: bool,
-}
-fn yes() -> bool {
-    true
 }
 fn six() -> usize {
     6
