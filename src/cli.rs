@@ -97,7 +97,7 @@ pub enum Command {
         /// Worker threads (default: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
-        /// Output folder (default: results/<spec name>).
+        /// Output folder (default: `results/<spec name>`).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Run only shard K of N (1-based), e.g. --shard 2/8; join shards with `merge`.

@@ -1,6 +1,6 @@
 //! Virtual-finger evaluation (SPEC §4). Pure functions on plain data; no Rapier types.
 //!
-//! Conventions ([choice]s of SPEC §4, documented in the README):
+//! Conventions (the "choice"s of SPEC §4, documented in the README):
 //! - A real finger's force f_i is the sum of its contacts' force vectors, each `force · normal`
 //!   with the unit inward normal; a contact without a known force counts as the unit normal.
 //! - D_c(i,j) = f_i·f_j / (|f_i||f_j|), m_ij = (1 + D_c)/2. With this m, *opposite* forces give
@@ -184,7 +184,7 @@ pub fn c_eff(m: &[Vec<f64>], labels: &[usize]) -> f64 {
 }
 
 /// Calls `f` with every set partition of n items as restricted-growth labels
-/// (labels[0] = 0, labels[i] ≤ 1 + max(labels[..i])), in lexicographic order.
+/// (`labels[0] = 0`, `labels[i] <= 1 + max(labels[..i])`), in lexicographic order.
 pub fn for_each_partition(n: usize, mut f: impl FnMut(&[usize])) {
     if n == 0 {
         return;

@@ -37,7 +37,7 @@ pub struct RobotTask {
     pub human_grasp_centre_m: [f32; 3],
 }
 
-/// Controller settings (SPEC §3 [choice]s; defaults documented in the README).
+/// Controller settings (SPEC §3 choices; defaults documented in the README).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerParams {

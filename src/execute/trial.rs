@@ -300,7 +300,7 @@ fn run_trial_inner(
 }
 
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,
-/// preshape mapping[G_h] closed until stall. Deterministic.
+/// preshape `mapping[G_h]` closed until stall. Deterministic.
 pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
     guard(|| run_human_reference_inner(human, scene, sim))
 }
