@@ -15,6 +15,7 @@ pub mod replay;
 pub mod sim;
 pub mod sweep;
 pub mod vf;
+pub mod vision;
 
 pub use error::{Error, Result};
 pub use grasp::GraspType;

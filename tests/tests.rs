@@ -15,5 +15,7 @@ mod execute;
 mod replay;
 // Sweeps, MCAP logs, resume, shards.
 mod sweep;
+// Vision building blocks: HOG, kNN, LSH, vote, rotation averaging, database file.
+mod vision;
 // Virtual-finger evaluation (SPEC §4) against hand-computed values.
 mod vf;
