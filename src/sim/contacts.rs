@@ -138,24 +138,3 @@ pub fn hand_self_contacts(w: &SimWorld) -> usize {
     }
     n
 }
-
-/// Total normal force between the hand and fixtures (table), N.
-pub fn hand_fixture_force(w: &SimWorld) -> f32 {
-    let dt = w.pw.integration_parameters.dt;
-    let mut f = 0.0;
-    for pair in w.pw.narrow_phase.contact_pairs() {
-        match (tag(w, pair.collider1), tag(w, pair.collider2)) {
-            (Some(ColliderTag::Hand(_)), Some(ColliderTag::Fixture(_)))
-            | (Some(ColliderTag::Fixture(_)), Some(ColliderTag::Hand(_))) => {
-                f += pair
-                    .solver_manifolds()
-                    .iter()
-                    .flat_map(|m| m.points.iter())
-                    .map(|p| p.data.impulse / dt)
-                    .sum::<f32>();
-            }
-            _ => {}
-        }
-    }
-    f
-}

@@ -300,11 +300,6 @@ impl SimWorld {
         mb.couplings().len() != before
     }
 
-    /// Number of active DoF couplings on the hand.
-    pub fn coupling_count(&self) -> usize {
-        self.hand_multibody().map_or(0, |mb| mb.couplings().len())
-    }
-
     /// Moves the wrist kinematically towards `world_t_base` over the next step.
     pub fn drive_wrist(&mut self, world_t_base: Pose) {
         let target = world_t_base * self.hand.wrist_t_base.inverse();
