@@ -52,9 +52,9 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// The main job for now: validate every shipped hand, object and scene, run a close demo
-    /// per hand, then every robot hand x scene under perfect data with VF errors against the
-    /// human reference.
+    /// A quick tour: validate every shipped hand, object and scene, run a close demo per hand,
+    /// then every robot hand x scene under perfect data with VF errors against the human
+    /// reference.
     Demo {
         /// Objects folder.
         #[arg(long, default_value = "objects")]
