@@ -585,6 +585,88 @@ pub fn run(cli: Cli) -> Result<i32> {
             print!("{}", crate::replay::export(&logged, what, format)?);
             Ok(0)
         }
+        Command::Vision { action } => {
+            let human = HandModel::load(&cli.hands_dir.join("human"))?;
+            let load_scenes = |d: &Path| -> Result<Vec<Scene>> {
+                files_in(d, "json").iter().map(|p| Scene::load(p)).collect()
+            };
+            match action {
+                crate::cli::VisionCmd::BuildDb {
+                    per_grasp,
+                    size,
+                    cell,
+                    bins,
+                    seed,
+                    out,
+                    scenes_dir,
+                } => {
+                    if *size < *cell || *cell == 0 || *bins == 0 || *per_grasp == 0 {
+                        return Err(Error::Usage(
+                            "need per-grasp >= 1, cell >= 1, bins >= 1 and size >= cell".into(),
+                        ));
+                    }
+                    let postures =
+                        crate::vision::dataset::postures(&human, &load_scenes(scenes_dir)?)?;
+                    let hogp = crate::vision::hog::HogParams {
+                        cell: *cell,
+                        bins: *bins,
+                        signed: false,
+                    };
+                    let t0 = std::time::Instant::now();
+                    let db = crate::vision::dataset::build(
+                        &human, &postures, *per_grasp, *size, &hogp, *seed,
+                    );
+                    let dt = t0.elapsed().as_secs_f64();
+                    if let Some(p) = out.parent() {
+                        std::fs::create_dir_all(p).map_err(|e| Error::Io {
+                            path: p.to_path_buf(),
+                            err: e,
+                        })?;
+                    }
+                    crate::sweep::run::write_atomic(out, &db.to_bytes())?;
+                    println!("vision db: {} samples ({} per grasp, {}x{} px, {} features) in {:.1} s = {:.0} images/s -> {}", db.classes.len(), per_grasp, size, size, db.dim, dt, db.classes.len() as f64 / dt, out.display());
+                    Ok(0)
+                }
+                crate::cli::VisionCmd::Eval {
+                    db,
+                    per_grasp,
+                    k,
+                    ann,
+                    scenes_dir,
+                } => {
+                    let d = crate::vision::db::Database::load(db)?;
+                    let postures =
+                        crate::vision::dataset::postures(&human, &load_scenes(scenes_dir)?)?;
+                    let lsh =
+                        ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 12, 12, 7));
+                    let e = crate::vision::dataset::evaluate(
+                        &d,
+                        lsh.as_ref(),
+                        &human,
+                        &postures,
+                        *per_grasp,
+                        *k,
+                        99,
+                    );
+                    println!("vision eval: {} held-out renders, accuracy {:.1} % (chance 16.7 %), orientation error median {:.1} deg, p90 {:.1} deg ({} search, k = {k})", e.samples, e.accuracy * 100.0, e.median_orientation_error_deg, e.p90_orientation_error_deg, if *ann { "LSH" } else { "exact" });
+                    println!("confusion (rows true, columns predicted; grasps 1 2 4 9 10 12):");
+                    for r in &e.confusion {
+                        println!(
+                            "  {}",
+                            r.iter().map(|v| format!("{v:>4}")).collect::<String>()
+                        );
+                    }
+                    let out = db.with_file_name("eval.json");
+                    crate::sweep::run::write_atomic(
+                        &out,
+                        serde_json::to_string_pretty(&e)
+                            .map_err(|er| Error::Sim(er.to_string()))?
+                            .as_bytes(),
+                    )?;
+                    Ok(0)
+                }
+            }
+        }
         Command::Vf {
             contacts,
             against,

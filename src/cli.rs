@@ -16,6 +16,55 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// `vision` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum VisionCmd {
+    /// Render the human hand in every grasp's reference posture from random viewpoints and
+    /// store (HOG feature, grasp, camera-to-hand orientation) per sample.
+    BuildDb {
+        /// Samples per grasp.
+        #[arg(long, default_value_t = 200)]
+        per_grasp: usize,
+        /// Image side, px.
+        #[arg(long, default_value_t = 48)]
+        size: usize,
+        /// HOG cell, px.
+        #[arg(long, default_value_t = 8)]
+        cell: usize,
+        /// HOG orientation bins.
+        #[arg(long, default_value_t = 9)]
+        bins: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output file.
+        #[arg(long, default_value = "results/vision/db.bin")]
+        out: PathBuf,
+        /// Scenes folder (the human reference postures come from its scenes).
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+    },
+    /// Classify held-out renders (other viewpoints, noise, blur, scale) and report accuracy,
+    /// the confusion matrix and orientation errors (writes eval.json beside the database).
+    Eval {
+        /// Database file.
+        #[arg(long, default_value = "results/vision/db.bin")]
+        db: PathBuf,
+        /// Held-out samples per grasp.
+        #[arg(long, default_value_t = 50)]
+        per_grasp: usize,
+        /// Neighbours.
+        #[arg(long, default_value_t = 5)]
+        k: usize,
+        /// Use the LSH index instead of exact search.
+        #[arg(long)]
+        ann: bool,
+        /// Scenes folder.
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+    },
+}
+
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
@@ -165,6 +214,12 @@ pub enum Command {
         /// csv or json.
         #[arg(long, default_value = "csv")]
         format: String,
+    },
+    /// Vision stage (SPEC §6): synthetic database and held-out evaluation.
+    Vision {
+        /// What to do.
+        #[command(subcommand)]
+        action: VisionCmd,
     },
     /// Virtual-finger decomposition of a contact-set JSON (SPEC §4), optionally compared with
     /// another (e.g. hand-tagged human contacts); both in the object frame.

@@ -160,3 +160,74 @@ fn database_round_trips_and_rejects_bad_files() {
         .to_string()
         .contains("x.png"));
 }
+
+fn human_and_postures() -> (
+    graspmap::model::HandModel,
+    Vec<(graspmap::GraspType, Vec<f32>)>,
+) {
+    let human = graspmap::model::HandModel::load(&super::util::hand_dir("human")).unwrap();
+    let scenes: Vec<graspmap::model::Scene> = std::fs::read_dir(super::util::repo().join("scenes"))
+        .unwrap()
+        .map(|e| graspmap::model::Scene::load(&e.unwrap().path()).unwrap())
+        .collect();
+    let p = graspmap::vision::dataset::postures(&human, &scenes).unwrap();
+    (human, p)
+}
+
+#[test]
+fn held_out_renders_are_classified_well_above_chance() {
+    use graspmap::vision::dataset::{build, evaluate};
+    let (human, postures) = human_and_postures();
+    let hogp = HogParams::default();
+    // 6 x 200 database; 6 x 20 held-out renders with other viewpoints, noise, blur and scale.
+    let db = build(&human, &postures, 200, 48, &hogp, 1);
+    assert_eq!(db.classes.len(), 1200);
+    let e = evaluate(&db, None, &human, &postures, 20, 5, 99);
+    // Measured 40.8 % on exactly this set (`vision build-db --per-grasp 200` + `vision eval
+    // --per-grasp 20`; chance 16.7 %); the bound is set below it, not tuned on it.
+    assert!(e.accuracy > 0.35, "accuracy {}", e.accuracy);
+    assert_eq!(e.confusion.iter().flatten().sum::<usize>(), 120);
+    // The approximate index finds most exact neighbours on real descriptors.
+    let lsh = Lsh::build(&db.features, db.dim, 12, 12, 7);
+    let (mut hit, mut total) = (0, 0);
+    for i in (0..1200).step_by(37) {
+        let q = &db.features[i * db.dim..(i + 1) * db.dim];
+        let ex: Vec<usize> = knn_exact(&db.features, db.dim, q, 5)
+            .iter()
+            .map(|n| n.index)
+            .collect();
+        let ap: Vec<usize> = lsh
+            .query(&db.features, q, 5)
+            .iter()
+            .map(|n| n.index)
+            .collect();
+        hit += ex.iter().filter(|x| ap.contains(x)).count();
+        total += ex.len();
+    }
+    assert!(
+        hit as f32 / total as f32 >= 0.6,
+        "recall {}",
+        hit as f32 / total as f32
+    );
+}
+
+#[test]
+fn renders_are_deterministic_and_show_the_hand() {
+    use graspmap::vision::dataset::{sample, Variation};
+    let (human, postures) = human_and_postures();
+    let var = Variation {
+        posture_rad: 0.05,
+        scale: (1.0, 1.0),
+        noise: 0.0,
+        blur: false,
+    };
+    let (a, qa) = sample(&human, &postures[0].1, 48, &var, 5);
+    let (b, qb) = sample(&human, &postures[0].1, 48, &var, 5);
+    assert_eq!(a, b);
+    assert_eq!(qa, qb);
+    let covered = a.data.iter().filter(|v| **v > 0.0).count();
+    assert!(
+        covered > 48 * 48 / 20 && covered < 48 * 48,
+        "hand covers {covered} px"
+    );
+}

@@ -86,7 +86,7 @@ pub struct SimWorld {
     pub blown_up: bool,
 }
 
-fn shape_of(g: &Geometry) -> (SharedShape, Pose) {
+pub(crate) fn shape_of(g: &Geometry) -> (SharedShape, Pose) {
     match *g {
         Geometry::Box { size } => (
             SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
