@@ -247,6 +247,33 @@ fn perfect_data_table(hands_dir: &Path, scenes_dir: &Path) -> Result<usize> {
     Ok(failed)
 }
 
+fn run_human_reference_for(human: &HandModel, sc: &Scene) -> Result<crate::execute::Trial> {
+    crate::execute::run_human_reference(human, sc, &SimParams::default())
+}
+
+fn print_classification(
+    d: &crate::vision::db::Database,
+    c: &crate::vision::dataset::Classification,
+) {
+    let g = crate::GraspType::try_from(c.grasp)
+        .map(|g| g.to_string())
+        .unwrap_or_default();
+    let q = crate::math::Quat::from_xyzw(
+        c.orientation[0],
+        c.orientation[1],
+        c.orientation[2],
+        c.orientation[3],
+    );
+    let rpy = crate::math::rpy_of(q);
+    println!("grasp {g} (confidence {:.0} %), camera-to-hand orientation q = [{:.3}, {:.3}, {:.3}, {:.3}] (rpy [{:.1}, {:.1}, {:.1}] deg)", c.confidence * 100.0, c.orientation[0], c.orientation[1], c.orientation[2], c.orientation[3], rpy[0].to_degrees(), rpy[1].to_degrees(), rpy[2].to_degrees());
+    for n in &c.neighbours {
+        println!(
+            "  neighbour {:>6}: grasp {:>2}, distance {:.4}",
+            n.index, d.classes[n.index], n.distance
+        );
+    }
+}
+
 fn check_trial_id(log: &crate::replay::TrialLog, want: Option<&str>) -> Result<()> {
     let Some(want) = want else { return Ok(()) };
     let plan: serde_json::Value =
@@ -627,6 +654,63 @@ pub fn run(cli: Cli) -> Result<i32> {
                     println!("vision db: {} samples ({} per grasp, {}x{} px, {} features) in {:.1} s = {:.0} images/s -> {}", db.classes.len(), per_grasp, size, size, db.dim, dt, db.classes.len() as f64 / dt, out.display());
                     Ok(0)
                 }
+                crate::cli::VisionCmd::Render {
+                    grasp,
+                    n,
+                    size,
+                    seed,
+                    out,
+                    scenes_dir,
+                } => {
+                    let g = crate::GraspType::parse(grasp).ok_or_else(|| {
+                        Error::Usage(format!(
+                            "unknown grasp '{grasp}' (known: 1, 2, 4, 9, 10, 12 or their names)"
+                        ))
+                    })?;
+                    let postures =
+                        crate::vision::dataset::postures(&human, &load_scenes(scenes_dir)?)?;
+                    let posture = &postures
+                        .iter()
+                        .find(|(x, _)| *x == g)
+                        .expect("every grasp has a posture")
+                        .1;
+                    let var = crate::vision::dataset::Variation {
+                        posture_rad: 0.05,
+                        scale: (0.9, 1.1),
+                        noise: 0.0,
+                        blur: false,
+                    };
+                    std::fs::create_dir_all(out).map_err(|e| Error::Io {
+                        path: out.clone(),
+                        err: e,
+                    })?;
+                    let imgs: Vec<_> = (0..*n)
+                        .map(|i| {
+                            crate::vision::dataset::sample(
+                                &human,
+                                posture,
+                                *size,
+                                &var,
+                                seed.wrapping_add(i as u64),
+                            )
+                            .0
+                        })
+                        .collect();
+                    for (i, img) in imgs.iter().enumerate() {
+                        crate::vision::io::write_sheet(
+                            &out.join(format!("grasp{}_{i:03}.png", g.id())),
+                            std::slice::from_ref(img),
+                            1,
+                        )?;
+                    }
+                    crate::vision::io::write_sheet(&out.join("sheet.png"), &imgs, 4)?;
+                    println!(
+                        "wrote {} renders of grasp {g} and sheet.png to {}",
+                        imgs.len(),
+                        out.display()
+                    );
+                    Ok(0)
+                }
                 crate::cli::VisionCmd::Eval {
                     db,
                     per_grasp,
@@ -638,7 +722,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                     let postures =
                         crate::vision::dataset::postures(&human, &load_scenes(scenes_dir)?)?;
                     let lsh =
-                        ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 12, 12, 7));
+                        ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
                     let e = crate::vision::dataset::evaluate(
                         &d,
                         lsh.as_ref(),
@@ -663,9 +747,87 @@ pub fn run(cli: Cli) -> Result<i32> {
                             .map_err(|er| Error::Sim(er.to_string()))?
                             .as_bytes(),
                     )?;
+                    crate::sweep::run::write_atomic(
+                        &db.with_file_name("confusion.svg"),
+                        crate::vision::dataset::confusion_svg(&e).as_bytes(),
+                    )?;
+                    println!("wrote {} and confusion.svg", out.display());
                     Ok(0)
                 }
             }
+        }
+        Command::Classify { image, db, k, ann } => {
+            let d = crate::vision::db::Database::load(db)?;
+            let img = crate::vision::io::load_gray(image, d.width)?;
+            let lsh = ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
+            let c = crate::vision::dataset::classify(
+                &d,
+                lsh.as_ref(),
+                &crate::vision::hog::hog(&img, &d.hog),
+                *k,
+            )
+            .ok_or_else(|| Error::Usage("classification failed (empty database?)".into()))?;
+            print_classification(&d, &c);
+            Ok(0)
+        }
+        Command::Pipeline {
+            image,
+            scene,
+            hand,
+            db,
+            k,
+        } => {
+            let d = crate::vision::db::Database::load(db)?;
+            let img = crate::vision::io::load_gray(image, d.width)?;
+            let c = crate::vision::dataset::classify(
+                &d,
+                None,
+                &crate::vision::hog::hog(&img, &d.hog),
+                *k,
+            )
+            .ok_or_else(|| Error::Usage("classification failed (empty database?)".into()))?;
+            print_classification(&d, &c);
+            let mut sc = Scene::load(scene)?;
+            let hand = HandModel::load(&resolve_hand_dir(&cli.hands_dir, hand)?)?;
+            let human = HandModel::load(&cli.hands_dir.join("human"))?;
+            let truth = run_human_reference_for(&human, &sc)?;
+            // The recognised grasp and orientation replace the scene's: camera pose from the scene.
+            let cam = &sc.camera;
+            let v = |a: [f64; 3]| crate::math::Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+            let world_t_camera =
+                Pose::look_at_rh(v(cam.position), v(cam.look_at), v(cam.up)).inverse();
+            // look_at_rh looks along −z; our renders look along +z: flip about x.
+            let cam_rot =
+                world_t_camera.rotation * crate::math::Quat::from_rotation_x(std::f32::consts::PI);
+            let o = c.orientation;
+            let camera_t_hand = crate::math::Quat::from_xyzw(o[0], o[1], o[2], o[3]);
+            let world_rot = cam_rot * camera_t_hand;
+            sc.grasp = crate::GraspType::try_from(c.grasp).map_err(Error::Usage)?;
+            sc.object_t_palm = Pose::from_parts(
+                sc.object_t_palm.translation,
+                sc.world_t_object.rotation.inverse() * world_rot,
+            );
+            let spec = crate::execute::TrialSpec {
+                hand: hand.name.clone(),
+                scene: sc.name.clone(),
+                object_error: Default::default(),
+                seed: 0,
+                hold_test: true,
+            };
+            let t = crate::execute::run_trial(
+                &hand,
+                &sc,
+                &spec,
+                crate::execute::trial::human_grasp_centre(Some(&human), sc.grasp),
+                &SimParams::default(),
+                &crate::execute::ControllerParams::default(),
+            )?;
+            println!(
+                "robot {} executed the recognised grasp {}:",
+                hand.name, sc.grasp
+            );
+            print!("{}", crate::execute::trial::describe(&t, Some(&truth)));
+            Ok(0)
         }
         Command::Vf {
             contacts,

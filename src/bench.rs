@@ -100,6 +100,25 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
             1.0 / per
         );
     }
+    // Vision: one query against a 100 000-sample database (random descriptors of the real size).
+    {
+        let dim = crate::vision::hog::HogParams::default().len(48, 48);
+        let mut s = 3u64;
+        let feats: Vec<f32> = (0..100_000 * dim)
+            .map(|_| rng(&mut s).abs() as f32)
+            .collect();
+        let t0 = Instant::now();
+        let lsh = crate::vision::knn::Lsh::build(&feats, dim, 16, 8, 7);
+        let build_s = t0.elapsed().as_secs_f64();
+        let q: Vec<f32> = feats[5 * dim..6 * dim].iter().map(|v| v + 0.01).collect();
+        let exact = time_per_call(5, 2, || {
+            std::hint::black_box(crate::vision::knn::knn_exact(&feats, dim, &q, 5));
+        });
+        let approx = time_per_call(5, 20, || {
+            std::hint::black_box(lsh.query(&feats, &q, 5));
+        });
+        println!("vision: 100 000 x {dim} database: LSH build {build_s:.1} s; query exact {:.2} ms, LSH {:.3} ms (target < 5 ms)", exact * 1e3, approx * 1e3);
+    }
     // Logging cost against trial cost, one Barrett trial of the default sweep.
     {
         let spec = crate::sweep::SweepSpec::default_spec();

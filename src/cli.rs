@@ -44,6 +44,27 @@ pub enum VisionCmd {
         #[arg(long, default_value = "scenes")]
         scenes_dir: PathBuf,
     },
+    /// Render samples of one grasp as a PNG contact sheet.
+    Render {
+        /// Grasp id or name.
+        #[arg(long)]
+        grasp: String,
+        /// Number of samples.
+        #[arg(long, default_value_t = 16)]
+        n: usize,
+        /// Image side, px.
+        #[arg(long, default_value_t = 96)]
+        size: usize,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output folder (sheet.png and one PNG per sample).
+        #[arg(long)]
+        out: PathBuf,
+        /// Scenes folder.
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+    },
     /// Classify held-out renders (other viewpoints, noise, blur, scale) and report accuracy,
     /// the confusion matrix and orientation errors (writes eval.json beside the database).
     Eval {
@@ -220,6 +241,38 @@ pub enum Command {
         /// What to do.
         #[command(subcommand)]
         action: VisionCmd,
+    },
+    /// Classify a PNG/JPEG of a segmented hand: grasp, confidence, orientation, neighbours.
+    Classify {
+        /// Image file (dark background, bright hand, roughly centred).
+        image: PathBuf,
+        /// Database file.
+        #[arg(long, default_value = "results/vision/db.bin")]
+        db: PathBuf,
+        /// Neighbours.
+        #[arg(long, default_value_t = 5)]
+        k: usize,
+        /// Use the LSH index.
+        #[arg(long)]
+        ann: bool,
+    },
+    /// Image -> grasp + orientation -> mapped robot trial -> VF score against the human reference.
+    Pipeline {
+        /// Image file.
+        #[arg(long)]
+        image: PathBuf,
+        /// Scene (object, human palm position, camera).
+        #[arg(long)]
+        scene: PathBuf,
+        /// Robot hand.
+        #[arg(long)]
+        hand: String,
+        /// Database file.
+        #[arg(long, default_value = "results/vision/db.bin")]
+        db: PathBuf,
+        /// Neighbours.
+        #[arg(long, default_value_t = 5)]
+        k: usize,
     },
     /// Virtual-finger decomposition of a contact-set JSON (SPEC §4), optionally compared with
     /// another (e.g. hand-tagged human contacts); both in the object frame.

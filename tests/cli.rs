@@ -218,3 +218,90 @@ fn run_human_gives_the_reference() {
         "{text}"
     );
 }
+
+#[test]
+fn vision_build_render_classify_and_bad_images() {
+    let d = setup("cli_vision");
+    let db = d.join("db.bin");
+    let (code, out, err) = graspmap(&[
+        "vision",
+        "build-db",
+        "--per-grasp",
+        "60",
+        "--out",
+        db.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("360 samples"), "{out}");
+    let renders = d.join("renders");
+    let (code, _, err) = graspmap(&[
+        "vision",
+        "render",
+        "--grasp",
+        "pinch",
+        "--n",
+        "4",
+        "--size",
+        "48",
+        "--out",
+        renders.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(renders.join("sheet.png").is_file() && renders.join("grasp9_000.png").is_file());
+    let (code, out, err) = graspmap(&[
+        "classify",
+        renders.join("grasp9_000.png").to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.starts_with("grasp ") && out.contains("confidence") && out.contains("neighbour"),
+        "{out}"
+    );
+    let not_image = write(&d, "notes.png", "hello");
+    let (code, _, err) = graspmap(&[
+        "classify",
+        not_image.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("notes.png") && err.contains("not a PNG/JPEG"),
+        "{err}"
+    );
+    let empty = write(&d, "empty.png", "");
+    let (code, _, err) = graspmap(&[
+        "classify",
+        empty.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("empty file"), "{err}");
+    let (code, _, err) = graspmap(&[
+        "classify",
+        renders.join("grasp9_000.png").to_str().unwrap(),
+        "--db",
+        not_image.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a graspmap vision database"), "{err}");
+    let (code, out, err) = graspmap(&[
+        "pipeline",
+        "--image",
+        renders.join("grasp9_000.png").to_str().unwrap(),
+        "--scene",
+        "scenes/pinch.json",
+        "--hand",
+        "barrett",
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("executed the recognised grasp") && out.contains("human VFs"),
+        "{out}"
+    );
+}

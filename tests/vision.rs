@@ -188,7 +188,7 @@ fn held_out_renders_are_classified_well_above_chance() {
     assert!(e.accuracy > 0.35, "accuracy {}", e.accuracy);
     assert_eq!(e.confusion.iter().flatten().sum::<usize>(), 120);
     // The approximate index finds most exact neighbours on real descriptors.
-    let lsh = Lsh::build(&db.features, db.dim, 12, 12, 7);
+    let lsh = Lsh::build(&db.features, db.dim, 16, 8, 7);
     let (mut hit, mut total) = (0, 0);
     for i in (0..1200).step_by(37) {
         let q = &db.features[i * db.dim..(i + 1) * db.dim];

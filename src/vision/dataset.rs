@@ -296,3 +296,42 @@ pub fn evaluate(
         p90_orientation_error_deg: pct(0.9),
     }
 }
+
+/// The confusion matrix as an SVG heat map (rows: true grasp, columns: predicted).
+pub fn confusion_svg(e: &Evaluation) -> String {
+    let labels: Vec<String> = GraspType::ALL
+        .iter()
+        .map(|g| g.label().to_string())
+        .collect();
+    let n = labels.len();
+    let (cell, left, top) = (70, 130, 60);
+    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" font-family=\"sans-serif\" font-size=\"11\">\n", left + n * cell + 20, top + n * cell + 40);
+    s += &format!("<text x=\"{}\" y=\"20\" font-size=\"14\">Accuracy {:.1} %, {} held-out renders (rows: true, columns: predicted)</text>\n", 10, e.accuracy * 100.0, e.samples);
+    for (r, row) in e.confusion.iter().enumerate() {
+        let total = row.iter().sum::<usize>().max(1) as f32;
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>\n",
+            left - 6,
+            top + r * cell + cell / 2 + 4,
+            labels[r]
+        );
+        for (c, v) in row.iter().enumerate() {
+            let f = *v as f32 / total;
+            let shade = (255.0 * (1.0 - f)).round() as u8;
+            s += &format!("<rect x=\"{}\" y=\"{}\" width=\"{cell}\" height=\"{cell}\" fill=\"rgb({shade},{shade},255)\" stroke=\"#888\"/>\n", left + c * cell, top + r * cell);
+            s += &format!(
+                "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{v}</text>\n",
+                left + c * cell + cell / 2,
+                top + r * cell + cell / 2 + 4
+            );
+        }
+    }
+    for (c, l) in labels.iter().enumerate() {
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"9\">{l}</text>\n",
+            left + c * cell + cell / 2,
+            top + n * cell + 16
+        );
+    }
+    s + "</svg>\n"
+}

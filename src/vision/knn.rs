@@ -45,6 +45,9 @@ pub fn knn_exact(db: &[f32], dim: usize, q: &[f32], k: usize) -> Vec<Neighbour> 
 #[derive(Clone, Debug)]
 pub struct Lsh {
     dim: usize,
+    /// Database mean: hyperplanes pass through it (descriptors are all ≥ 0, so planes through
+    /// the origin would put almost everything in one bucket).
+    mean: Vec<f32>,
     bits: usize,
     planes: Vec<f32>,
     tables: Vec<HashMap<u64, Vec<u32>>>,
@@ -68,8 +71,16 @@ impl Lsh {
         let bits = bits.clamp(1, 64);
         let mut s = seed;
         let planes: Vec<f32> = (0..tables * bits * dim).map(|_| gauss(&mut s)).collect();
+        let n = (db.len() / dim.max(1)).max(1) as f32;
+        let mut mean = vec![0.0f32; dim];
+        for r in db.chunks_exact(dim) {
+            for (m, v) in mean.iter_mut().zip(r) {
+                *m += v / n;
+            }
+        }
         let mut l = Lsh {
             dim,
+            mean,
             bits,
             planes,
             tables: vec![HashMap::new(); tables],
@@ -87,7 +98,13 @@ impl Lsh {
         let mut h = 0u64;
         for b in 0..self.bits {
             let p = &self.planes[(t * self.bits + b) * self.dim..][..self.dim];
-            if p.iter().zip(v).map(|(a, x)| a * x).sum::<f32>() >= 0.0 {
+            if p.iter()
+                .zip(v)
+                .zip(&self.mean)
+                .map(|((a, x), m)| a * (x - m))
+                .sum::<f32>()
+                >= 0.0
+            {
                 h |= 1 << b;
             }
         }

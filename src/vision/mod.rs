@@ -5,5 +5,6 @@
 pub mod dataset;
 pub mod db;
 pub mod hog;
+pub mod io;
 pub mod knn;
 pub mod render;
