@@ -12,12 +12,7 @@ use std::time::Instant;
 
 /// Deterministic pseudo-random numbers in [-1, 1) (SplitMix64), for benchmark inputs.
 fn rng(seed: &mut u64) -> f64 {
-    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *seed;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    crate::math::splitmix_unit(seed) * 2.0 - 1.0
 }
 
 /// A 6-finger contact set with `n` contacts spread over the fingers.

@@ -20,6 +20,21 @@ pub fn rpy_of(q: Quat) -> [f32; 3] {
     [roll, pitch, yaw]
 }
 
+/// SplitMix64: the next raw 64-bit value of a seed (the one generator behind every
+/// deterministic draw in graspmap: trial seeds, random conditions, renders, LSH planes).
+pub fn splitmix64(seed: &mut u64) -> u64 {
+    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *seed;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Uniform in [0, 1) from [`splitmix64`].
+pub fn splitmix_unit(seed: &mut u64) -> f64 {
+    (splitmix64(seed) >> 11) as f64 / (1u64 << 53) as f64
+}
+
 /// Vector as a plain array (for serde output).
 pub fn arr(v: Vec3) -> [f32; 3] {
     [v.x, v.y, v.z]

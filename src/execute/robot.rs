@@ -325,12 +325,7 @@ pub fn execute(
     sim: &SimParams,
     cp: &ControllerParams,
 ) -> Result<Execution> {
-    let entry = hand.mapping.get(&task.grasp).ok_or_else(|| {
-        Error::Usage(format!(
-            "hand '{}' has no mapping for grasp {}",
-            hand.name, task.grasp
-        ))
-    })?;
+    let entry = hand.mapping_for(task.grasp)?;
     let pre = hand.preshape(&entry.preshape)?;
     let (palm, approach, a, mut goal) = plan_frame(task, entry, cp);
     let rot = palm.rotation;

@@ -231,12 +231,7 @@ fn run_trial_inner(
     sim: &SimParams,
     cp: &ControllerParams,
 ) -> Result<Trial> {
-    let entry = hand.mapping.get(&scene.grasp).ok_or_else(|| {
-        Error::Usage(format!(
-            "hand '{}' has no mapping for grasp {}",
-            hand.name, scene.grasp
-        ))
-    })?;
+    let entry = hand.mapping_for(scene.grasp)?;
     let pre = hand.preshape(&entry.preshape)?;
     let believed = believed_pose(scene.world_t_object, &spec.object_error);
     // The robot's side: built from the belief only.
@@ -306,12 +301,7 @@ pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) ->
 }
 
 fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
-    let entry = human.mapping.get(&scene.grasp).ok_or_else(|| {
-        Error::Usage(format!(
-            "hand '{}' has no mapping for grasp {}",
-            human.name, scene.grasp
-        ))
-    })?;
+    let entry = human.mapping_for(scene.grasp)?;
     let pre = human.preshape(&entry.preshape)?;
     let world_t_palm = scene.world_t_object * scene.object_t_palm;
     let base = world_t_palm * human.base_t_palm().inverse();

@@ -583,6 +583,16 @@ impl HandModel {
         })
     }
 
+    /// The mapping-table row of a grasp, with an error naming the hand.
+    pub fn mapping_for(&self, grasp: GraspType) -> Result<&MappingEntry> {
+        self.mapping.get(&grasp).ok_or_else(|| {
+            Error::Usage(format!(
+                "hand '{}' has no mapping for grasp {grasp}",
+                self.name
+            ))
+        })
+    }
+
     /// Real finger of a link.
     pub fn finger_of(&self, l: LinkId) -> Option<FingerId> {
         self.link_finger[l.0]

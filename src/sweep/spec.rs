@@ -109,15 +109,7 @@ pub fn fnv1a(parts: &[&[u8]]) -> u64 {
     h
 }
 
-fn unit(seed: &mut u64) -> f64 {
-    // SplitMix64 → [0, 1)
-    *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *seed;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
-}
+use crate::math::splitmix_unit as unit;
 
 impl SweepSpec {
     /// Parses and validates a spec; `path` names it in errors.

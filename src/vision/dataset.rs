@@ -13,11 +13,7 @@ use crate::GraspType;
 
 /// SplitMix64 in [0, 1).
 fn unit(s: &mut u64) -> f32 {
-    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *s;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    ((z ^ (z >> 31)) >> 11) as f32 / (1u64 << 53) as f32
+    (crate::math::splitmix64(s) >> 11) as f32 / (1u64 << 53) as f32
 }
 
 /// A uniformly random rotation (Shoemake).
