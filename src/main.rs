@@ -3,6 +3,12 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // `graspmap ... | head`: end quietly on a closed pipe, like other Unix tools, instead of
+    // panicking inside println!.
+    #[cfg(unix)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = graspmap::cli::Cli::parse();
     match graspmap::app::run(cli) {
         Ok(code) => ExitCode::from(code as u8),
