@@ -65,13 +65,13 @@ fn main() {
                 for &z in &zsteps {
                     let e = hand.mapping.get_mut(&sc.grasp).unwrap();
                     e.grasp_centre_m = [base[0] + x, base[1] + y, base[2] + z];
-                    let spec = TrialSpec {
-                        hand: hand.name.clone(),
-                        scene: sc.name.clone(),
-                        object_error: Default::default(),
-                        seed: 0,
-                        hold_test: true,
-                    };
+                    let spec = TrialSpec::single(
+                        &hand.name,
+                        &sc.name,
+                        Default::default(),
+                        0,
+                        true,
+                    );
                     let Ok(t) =
                         run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default())
                     else {

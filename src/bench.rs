@@ -2,10 +2,12 @@
 //! Kept in the binary rather than criterion so CI does not build a benchmark framework.
 
 use crate::error::Result;
+use crate::execute::{ObjectError, TrialSpec};
 use crate::math::Pose;
-use crate::model::{HandModel, ObjectModel};
+use crate::model::{HandModel, Models, ObjectModel};
 use crate::sim::demo::{run_close, Placement};
 use crate::sim::SimParams;
+use crate::trial::{Params, SharedReference};
 use crate::vf::{compare, decompose, Contact, ContactSet, FingerContacts};
 use std::path::Path;
 use std::time::Instant;
@@ -66,7 +68,7 @@ pub fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut()) -> f
 pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
     let a = random_contact_set(20, 1);
     let b = random_contact_set(20, 2);
-    let hb = decompose(&b).map_err(|e| crate::Error::Sim(e.to_string()))?;
+    let hb = decompose(&b).map_err(|e| crate::Error::encode("the benchmark contact set", e))?;
     let per = time_per_call(20, 2000, || {
         let d = decompose(std::hint::black_box(&a)).expect("valid set");
         std::hint::black_box(compare(&d, &hb));
@@ -114,94 +116,40 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
         });
         println!("vision: 100 000 x {dim} database: LSH build {build_s:.1} s; query exact {:.2} ms, LSH {:.3} ms (target < 5 ms)", exact * 1e3, approx * 1e3);
     }
-    // Logging cost against trial cost, one Barrett trial of the default sweep.
-    {
-        let spec = crate::sweep::SweepSpec::default_spec();
-        let cfg = crate::sweep::SweepConfig {
-            spec: spec.clone(),
-            hands_dir: hands_dir.to_path_buf(),
-            scenes_dir: objects_dir
-                .parent()
-                .unwrap_or(Path::new("."))
-                .join("scenes"),
-            out: std::env::temp_dir(),
-            threads: 1,
-            shard: None,
-            resume: false,
-            logs: true,
-            progress: false,
-        };
-        let models = crate::sweep::run::load_models(&cfg)?;
-        let plan = spec
-            .trials()
-            .into_iter()
-            .find(|p| p.hand == "barrett" && p.scene == "large_diameter")
-            .expect("default sweep has it");
-        let sim = SimParams::default();
-        let cp = crate::execute::ControllerParams::default();
-        let reference =
-            crate::execute::run_human_reference(&models.human, &models.scenes[&plan.scene], &sim)
+    // Full trials through the trial door (approach + close + hold, perfect data, human
+    // reference made once per scene), and the logging cost against the trial cost.
+    let scenes_dir = objects_dir
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join("scenes");
+    let hands = ["barrett".to_string(), "karlsruhe".to_string()];
+    let scenes = ["large_diameter".to_string(), "pinch".to_string()];
+    let models = Models::load(hands_dir, &scenes_dir, &hands, &scenes)?;
+    let params = Params::default();
+    for h in &hands {
+        for sc in &scenes {
+            let spec = TrialSpec::single(h, sc, ObjectError::NONE, 0, true);
+            let r: SharedReference = crate::trial::reference(&models, sc, &params)
+                .map(std::sync::Arc::new)
                 .map_err(|e| e.to_string());
-        let mut out = None;
-        let trial_s = time_per_call(5, 2, || {
-            out = Some(crate::sweep::run::run_planned(
-                &models, &plan, &reference, true, &sim, &cp,
-            ))
-        });
-        let (rec, trial) = out.expect("ran");
-        let (trial, r) = (
-            trial.expect("trial ran"),
-            reference.as_ref().expect("reference ran"),
-        );
-        let mut size = 0;
-        let log_s = time_per_call(5, 4, || {
-            size = crate::log::write_trial_log(
-                &models,
-                &cfg,
-                &plan,
-                &rec,
-                &trial,
-                r,
-                &crate::log::LogParams::default(),
-            )
-            .expect("log")
-            .len()
-        });
-        println!("log: one trial's MCAP ({:.0} KB) in {:.1} ms = {:.1} % of the {:.1} ms trial (target < 15 %)", size as f64 / 1e3, log_s * 1e3, 100.0 * log_s / trial_s, trial_s * 1e3);
-    }
-    // Full trials: approach + close + hold, perfect data.
-    let human = HandModel::load(&hands_dir.join("human")).ok();
-    for (h, sc) in [
-        ("barrett", "large_diameter"),
-        ("barrett", "pinch"),
-        ("karlsruhe", "large_diameter"),
-        ("karlsruhe", "pinch"),
-    ] {
-        let hand = HandModel::load(&hands_dir.join(h))?;
-        let scene = crate::model::Scene::load(
-            &objects_dir
-                .parent()
-                .unwrap_or(Path::new("."))
-                .join("scenes")
-                .join(format!("{sc}.json")),
-        )?;
-        let spec = crate::execute::TrialSpec {
-            hand: h.into(),
-            scene: sc.into(),
-            object_error: Default::default(),
-            seed: 0,
-            hold_test: true,
-        };
-        let hc = crate::execute::trial::human_grasp_centre(human.as_ref(), scene.grasp);
-        let sim = SimParams::default();
-        let cp = crate::execute::ControllerParams::default();
-        let mut steps = 0u64;
-        let per = time_per_call(5, 2, || {
-            let t =
-                crate::execute::run_trial(&hand, &scene, &spec, hc, &sim, &cp).expect("trial runs");
-            steps = t.steps;
-        });
-        println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < 20 ms for Barrett)", per * 1e3, steps as f64 / per, 1.0 / per);
+            let mut out = None;
+            let per = time_per_call(5, 2, || {
+                out = Some(crate::trial::run_against(&models, &spec, &params, &r));
+            });
+            let o = out.expect("ran")?;
+            let steps = o.trial.as_ref().map(|t| t.steps).unwrap_or(0);
+            println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < 20 ms for Barrett)", per * 1e3, steps as f64 / per, 1.0 / per);
+            if h == "barrett" && sc == "large_diameter" {
+                let meta = crate::log::LogMeta::default();
+                let mut size = 0;
+                let log_s = time_per_call(5, 4, || {
+                    size = crate::log::write(&o, &models, &meta)
+                        .map(|b| b.len())
+                        .unwrap_or(0)
+                });
+                println!("log: one trial's MCAP ({:.0} KB) in {:.1} ms = {:.1} % of the {:.1} ms trial (target < 15 %)", size as f64 / 1e3, log_s * 1e3, 100.0 * log_s / per, per * 1e3);
+            }
+        }
     }
     Ok(())
 }

@@ -1,7 +1,6 @@
 //! Command-line syntax (clap derive). Parsing only; [`crate::app`] resolves and runs.
 
-use crate::sim::demo::Placement;
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
 /// graspmap: human-to-robot grasp mapping benchmark (Romero, Kjellström & Kragic).
@@ -114,7 +113,7 @@ pub enum Command {
         table: Option<PathBuf>,
         /// Palm placement relative to the object.
         #[arg(long, value_enum, default_value = "side")]
-        placement: Placement,
+        placement: PlacementArg,
         /// Gap between the palm and the object's bounding box, mm.
         #[arg(long, default_value_t = 2.0)]
         gap_mm: f32,
@@ -298,4 +297,22 @@ pub enum Command {
         #[arg(long, default_value = "scenes")]
         scenes_dir: PathBuf,
     },
+}
+
+/// `--placement`: where the palm faces the object from (see `sim::demo::Placement`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PlacementArg {
+    /// Palm normal horizontal (+x world), palm x axis pointing down (index finger on top).
+    Side,
+    /// Palm normal down, palm x axis along world x.
+    Top,
+}
+
+impl From<PlacementArg> for crate::sim::demo::Placement {
+    fn from(p: PlacementArg) -> Self {
+        match p {
+            PlacementArg::Side => crate::sim::demo::Placement::Side,
+            PlacementArg::Top => crate::sim::demo::Placement::Top,
+        }
+    }
 }

@@ -35,9 +35,17 @@ pub enum Error {
     /// A bad command-line or API argument (unknown hand, preshape, grasp).
     #[error("{0}")]
     Usage(String),
-    /// The physics produced something unusable (NaN, blow-up).
+    /// The physics produced something unusable (NaN, blow-up, an engine panic).
     #[error("simulation: {0}")]
     Sim(String),
+    /// An output could not be encoded (JSON, MCAP, plot): names what was being written.
+    #[error("encoding {what}: {reason}")]
+    Encode {
+        /// What was being encoded, e.g. `the MCAP log of barrett/pinch/none/r0`.
+        what: String,
+        /// The encoder's message.
+        reason: String,
+    },
 }
 
 /// Result alias used throughout the library.
@@ -61,6 +69,26 @@ impl Error {
     }
 }
 
+impl Error {
+    /// Shorthand for [`Error::Encode`].
+    pub fn encode(what: impl Into<String>, reason: impl std::fmt::Display) -> Self {
+        Error::Encode {
+            what: what.into(),
+            reason: reason.to_string(),
+        }
+    }
+}
+
+/// Pretty JSON of `v`; an encoding failure is an error naming `what`.
+pub fn to_json_pretty<T: serde::Serialize + ?Sized>(v: &T, what: &str) -> Result<String> {
+    serde_json::to_string_pretty(v).map_err(|e| Error::encode(what, e))
+}
+
+/// Compact JSON of `v`; an encoding failure is an error naming `what`.
+pub fn to_json<T: serde::Serialize + ?Sized>(v: &T, what: &str) -> Result<String> {
+    serde_json::to_string(v).map_err(|e| Error::encode(what, e))
+}
+
 /// Reads a whole file, attaching its path to any I/O error.
 pub fn read_to_string(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|err| Error::Io {
@@ -73,4 +101,23 @@ pub fn read_to_string(path: &Path) -> Result<String> {
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = read_to_string(path)?;
     serde_json::from_str(&text).map_err(|e| Error::parse(path, e))
+}
+
+/// The I/O error of `path`.
+pub fn io_err(path: &Path, err: std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        err,
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temp file in the same folder, then a rename, so a
+/// reader (or a resumed run) never sees a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    std::fs::write(&tmp, bytes).map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
 }

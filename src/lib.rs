@@ -14,6 +14,7 @@ pub mod model;
 pub mod replay;
 pub mod sim;
 pub mod sweep;
+pub mod trial;
 pub mod vf;
 pub mod vision;
 

@@ -49,3 +49,17 @@ pub fn vec3(a: [f32; 3]) -> Vec3 {
 pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
     Quat::from_rotation_arc(from.normalize(), to.normalize())
 }
+
+/// FNV-1a 64-bit: a stable hash for seeds and config fingerprints (std's hasher is not stable).
+pub fn fnv1a(parts: &[&[u8]]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for p in parts {
+        for &b in *p {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        h ^= 0xff;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}

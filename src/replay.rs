@@ -3,12 +3,12 @@
 //! layout), the sweep spec, the trial plan and the parameters in its metadata. Replaying runs
 //! the same code path as the sweep and rebuilds the log; `--verify` compares every message.
 
-use crate::error::{Error, Result};
-use crate::execute::ControllerParams;
-use crate::log::{LogParams, CHANNELS};
-use crate::sim::SimParams;
-use crate::sweep::run::{load_models, run_planned, SweepConfig};
-use crate::sweep::spec::{PlannedTrial, SweepSpec};
+use crate::error::{io_err, to_json, Error, Result};
+use crate::execute::TrialSpec;
+use crate::log::{LogMeta, CHANNELS};
+use crate::model::Models;
+use crate::sweep::SweepSpec;
+use crate::trial::Params;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -41,15 +41,17 @@ pub struct TrialLog {
 
 /// Reads a log; truncated, empty, foreign (not graspmap) and wrong-schema files are errors.
 pub fn read_log(path: &Path) -> Result<TrialLog> {
-    let bytes = std::fs::read(path).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        err: e,
-    })?;
+    let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
+    parse_log(&bytes, path)
+}
+
+/// Parses the bytes of a log; `path` names it in errors and in the result.
+pub fn parse_log(bytes: &[u8], path: &Path) -> Result<TrialLog> {
     let bad = |r: String| Error::parse(path, r);
     if bytes.is_empty() {
         return Err(bad("empty file, not an MCAP log".into()));
     }
-    let summary = mcap::Summary::read(&bytes)
+    let summary = mcap::Summary::read(bytes)
         .map_err(|e| bad(format!("not a readable MCAP file (truncated?): {e}")))?
         .ok_or_else(|| {
             bad("MCAP file without a summary section (truncated or not finished)".into())
@@ -59,7 +61,7 @@ pub fn read_log(path: &Path) -> Result<TrialLog> {
         .iter()
         .find(|m| m.name == "graspmap")
         .ok_or_else(|| bad("not a graspmap log: no 'graspmap' metadata".into()))?;
-    let metadata = mcap::read::metadata(&bytes, md_index)
+    let metadata = mcap::read::metadata(bytes, md_index)
         .map_err(|e| bad(format!("metadata: {e}")))?
         .metadata;
     for key in [
@@ -73,7 +75,7 @@ pub fn read_log(path: &Path) -> Result<TrialLog> {
         }
     }
     let mut messages = Vec::new();
-    for m in mcap::MessageStream::new(&bytes).map_err(|e| bad(format!("messages: {e}")))? {
+    for m in mcap::MessageStream::new(bytes).map_err(|e| bad(format!("messages: {e}")))? {
         let m = m.map_err(|e| bad(format!("message stream (truncated?): {e}")))?;
         let want = CHANNELS
             .iter()
@@ -97,7 +99,7 @@ pub fn read_log(path: &Path) -> Result<TrialLog> {
     }
     let mut attachments = Vec::new();
     for a in &summary.attachment_indexes {
-        let at = mcap::read::attachment(&bytes, a)
+        let at = mcap::read::attachment(bytes, a)
             .map_err(|e| bad(format!("attachment '{}': {e}", a.name)))?;
         attachments.push((at.name.clone(), at.data.to_vec()));
     }
@@ -145,19 +147,6 @@ impl Changes {
     }
 }
 
-fn set_field<T: serde::Serialize + serde::de::DeserializeOwned>(
-    v: &T,
-    key: &str,
-    value: &str,
-) -> Option<std::result::Result<T, String>> {
-    let mut j = serde_json::to_value(v).ok()?;
-    let obj = j.as_object_mut()?;
-    obj.get(key)?;
-    let parsed: Value = serde_json::from_str(value).unwrap_or(Value::String(value.to_string()));
-    obj.insert(key.to_string(), parsed);
-    Some(serde_json::from_value(j).map_err(|e| format!("--param {key}={value}: {e}")))
-}
-
 /// Result of a replay.
 pub struct Replayed {
     /// The new log's bytes.
@@ -168,40 +157,24 @@ pub struct Replayed {
     pub version_notes: Vec<String>,
 }
 
-/// Re-simulates a logged trial from the log alone (plus `changes`).
-pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
-    let p = &log.path;
-    let md = &log.metadata;
-    let spec: SweepSpec = serde_json::from_str(&md["sweep_spec"])
-        .map_err(|e| Error::parse(p, format!("metadata sweep_spec: {e}")))?;
-    let mut plan: PlannedTrial = serde_json::from_str(&md["trial_plan"])
-        .map_err(|e| Error::parse(p, format!("metadata trial_plan: {e}")))?;
-    let mut sim: SimParams = serde_json::from_str(&md["sim_params"])
-        .map_err(|e| Error::parse(p, format!("metadata sim_params: {e}")))?;
-    let mut cp: ControllerParams = serde_json::from_str(&md["controller_params"])
-        .map_err(|e| Error::parse(p, format!("metadata controller_params: {e}")))?;
-    for (k, v) in &changes.params {
-        if let Some(r) = set_field(&sim, k, v) {
-            sim = r.map_err(Error::Usage)?;
-        } else if let Some(r) = set_field(&cp, k, v) {
-            cp = r.map_err(Error::Usage)?;
-        } else {
-            return Err(Error::Usage(format!(
-                "--param {k}: no such simulation or controller parameter"
-            )));
-        }
+/// A private folder that is removed when dropped, on success and on every error path.
+struct TempDir(PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
     }
-    sim.validate().map_err(Error::Usage)?;
-    // Extract the attachments into a private folder with their repository layout.
-    let dir = std::env::temp_dir().join(format!(
+}
+
+/// Extracts the attachments into a private folder with their repository layout.
+fn extract(log: &TrialLog, tag: &str) -> Result<TempDir> {
+    let p = &log.path;
+    let dir = TempDir(std::env::temp_dir().join(format!(
         "graspmap-replay-{}-{:x}",
         std::process::id(),
-        crate::sweep::spec::fnv1a(&[
-            p.display().to_string().as_bytes(),
-            changes.describe().as_bytes()
-        ])
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
+        crate::math::fnv1a(&[p.display().to_string().as_bytes(), tag.as_bytes()])
+    )));
+    let _ = std::fs::remove_dir_all(&dir.0);
     for (name, data) in &log.attachments {
         if name.contains("..") || name.starts_with('/') {
             return Err(Error::parse(
@@ -209,115 +182,108 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
                 format!("attachment name '{name}' is not a relative path"),
             ));
         }
-        let f = dir.join(name);
+        let f = dir.0.join(name);
         if let Some(parent) = f.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| Error::Io {
-                path: parent.to_path_buf(),
-                err: e,
-            })?;
+            std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
         }
-        std::fs::write(&f, data).map_err(|e| Error::Io {
-            path: f.clone(),
-            err: e,
-        })?;
+        std::fs::write(&f, data).map_err(|e| io_err(&f, e))?;
     }
-    let mut spec_run = spec.clone();
-    let mut hands_dir = dir.join("hands");
-    if let Some(h) = &changes.hand {
-        plan.hand = h.clone();
-        spec_run.hands = vec![h.clone()];
-        if let Some(hd) = &changes.hands_dir {
-            // The new hand comes from the user's folder; the human hand stays the logged one.
-            let src = crate::model::hand::resolve_hand_dir(hd, h)?;
-            let dst = dir.join("hands").join(h);
-            std::fs::create_dir_all(&dst).map_err(|e| Error::Io {
-                path: dst.clone(),
-                err: e,
-            })?;
-            for e in std::fs::read_dir(&src)
-                .map_err(|e| Error::Io {
-                    path: src.clone(),
-                    err: e,
-                })?
-                .filter_map(|e| e.ok())
-            {
-                if e.path().is_file() {
-                    let to = dst.join(e.file_name());
-                    std::fs::copy(e.path(), &to).map_err(|er| Error::Io { path: to, err: er })?;
-                }
-            }
-        }
-    } else {
-        spec_run.hands = vec![plan.hand.clone()];
+    Ok(dir)
+}
+
+/// The trial, sweep spec and parameters recorded in a log's metadata.
+fn logged_inputs(log: &TrialLog) -> Result<(SweepSpec, TrialSpec, Params)> {
+    let p = &log.path;
+    let md = &log.metadata;
+    let meta = |k: &str, e: serde_json::Error| Error::parse(p, format!("metadata {k}: {e}"));
+    let spec: SweepSpec =
+        serde_json::from_str(&md["sweep_spec"]).map_err(|e| meta("sweep_spec", e))?;
+    let mut plan_json: Value =
+        serde_json::from_str(&md["trial_plan"]).map_err(|e| meta("trial_plan", e))?;
+    // Logs written before the trial spec carried `hold_test` took it from the sweep spec.
+    if let Some(o) = plan_json.as_object_mut() {
+        o.entry("hold_test").or_insert(Value::Bool(spec.hold_test));
     }
-    spec_run.scenes = vec![plan.scene.clone()];
+    let plan: TrialSpec = serde_json::from_value(plan_json).map_err(|e| meta("trial_plan", e))?;
+    let params = Params {
+        sim: serde_json::from_str(&md["sim_params"]).map_err(|e| meta("sim_params", e))?,
+        controller: serde_json::from_str(&md["controller_params"])
+            .map_err(|e| meta("controller_params", e))?,
+    };
+    Ok((spec, plan, params))
+}
+
+/// Re-simulates a logged trial from the log alone (plus `changes`), through the same trial door
+/// as the sweep. Nothing outside a private temporary folder is written.
+pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
+    let p = &log.path;
+    let md = &log.metadata;
+    let (spec, mut plan, mut params) = logged_inputs(log)?;
+    for (k, v) in &changes.params {
+        params
+            .set_str(k, v)
+            .map_err(|e| Error::Usage(format!("--param {k}={v}: {e}")))?;
+    }
+    params
+        .validate()
+        .map_err(|e| Error::Usage(format!("--param: {e}")))?;
     if let Some(e) = changes.object_error {
         plan.object_error = e;
     }
-    if !hands_dir.join(&plan.hand).join("hand.json").is_file() {
-        hands_dir = dir.join("hands");
-    }
-    // The configuration hash covers the spec: hash with the logged spec for an unchanged replay.
-    let cfg = SweepConfig {
-        spec: if changes.is_empty() {
-            spec.clone()
-        } else {
-            spec_run.clone()
-        },
-        hands_dir,
-        scenes_dir: dir.join("scenes"),
-        out: dir.clone(),
-        threads: 1,
-        shard: None,
-        resume: false,
-        logs: true,
-        progress: false,
+    let dir = extract(log, &changes.describe())?;
+    let logged_hands = dir.0.join("hands");
+    // A what-if hand is read from the user's folder in place; the human hand, the scene and the
+    // objects always come from the log.
+    let hand_dir = match (&changes.hand, &changes.hands_dir) {
+        (Some(h), Some(hd)) => crate::model::hand::resolve_hand_dir(hd, h)?,
+        (Some(h), None) => crate::model::hand::resolve_hand_dir(&logged_hands, h)?,
+        (None, _) => logged_hands.join(Path::new(&plan.hand).file_name().unwrap_or_default()),
     };
-    let mut cfg_models = cfg.clone();
-    cfg_models.spec = spec_run;
-    let mut models = load_models(&cfg_models)?;
-    if changes.is_empty() {
-        models.config_hash = md.get("config_hash").cloned().unwrap_or(models.config_hash);
+    if let Some(h) = &changes.hand {
+        plan.hand = h.clone();
     }
-    let reference =
-        crate::execute::run_human_reference(&models.human, &models.scenes[&plan.scene], &sim)
-            .map_err(|e| e.to_string());
-    let (rec, trial) = run_planned(&models, &plan, &reference, spec.hold_test, &sim, &cp);
-    let trial = trial.ok_or_else(|| {
-        Error::Sim(format!(
-            "replay of {} failed: {}",
+    let mut models = Models::from_dirs(
+        &[(plan.hand.clone(), hand_dir)],
+        &logged_hands.join(crate::model::models::HUMAN),
+    )?;
+    models.add_scene(&Models::scene_path(&dir.0.join("scenes"), &plan.scene)?)?;
+    // An unchanged replay keeps the logged configuration; a what-if is a configuration of its
+    // own, hashed over the one-trial spec it ran.
+    let (spec_out, hash) = if changes.is_empty() {
+        let hash = md.get("config_hash").cloned().unwrap_or_default();
+        (spec, hash)
+    } else {
+        let mut s = spec;
+        s.hands = vec![plan.hand.clone()];
+        s.scenes = vec![plan.scene.clone()];
+        let hash = crate::sweep::run::config_hash(&models, &s)?;
+        (s, hash)
+    };
+    let outcome = crate::trial::run(&models, &plan, &params)?;
+    if outcome.trial.is_none() || outcome.reference.is_none() {
+        let why = match &outcome.status {
+            crate::trial::Status::Failed { reason, .. } => reason.clone(),
+            crate::trial::Status::Ok => "no trial".into(),
+        };
+        return Err(Error::Sim(format!(
+            "replay of {} ({}) failed: {why}",
             plan.id,
-            rec.error.clone().unwrap_or_default()
-        ))
-    })?;
-    let r = reference.map_err(Error::Sim)?;
+            p.display()
+        )));
+    }
     let mut extra = BTreeMap::new();
     if !changes.is_empty() {
         extra.insert("replay_of".to_string(), p.display().to_string());
         extra.insert("replay_changes".to_string(), changes.describe());
     }
-    let bytes = crate::log::write_trial_log(
-        &models,
-        &cfg,
-        &plan,
-        &rec,
-        &trial,
-        &r,
-        &LogParams {
-            sim,
-            controller: cp,
-            extra,
-        },
-    )?;
-    let _ = std::fs::remove_dir_all(&dir);
-    let tmp = std::env::temp_dir().join(format!("graspmap-replayed-{}.mcap", std::process::id()));
-    std::fs::write(&tmp, &bytes).map_err(|e| Error::Io {
-        path: tmp.clone(),
-        err: e,
-    })?;
-    let mut new_log = read_log(&tmp)?;
-    let _ = std::fs::remove_file(&tmp);
-    new_log.path = p.clone();
+    let meta = LogMeta {
+        sweep_spec: to_json(&spec_out, "the sweep spec")?,
+        config_hash: hash,
+        extra,
+    };
+    let bytes = crate::log::write(&outcome, &models, &meta)?;
+    drop(dir);
+    let new_log = parse_log(&bytes, p)?;
     let mut version_notes = Vec::new();
     for (k, now) in [
         ("graspmap_version", env!("CARGO_PKG_VERSION")),
@@ -544,9 +510,7 @@ pub fn export(log: &TrialLog, what: &str, format: &str) -> Result<String> {
         )));
     }
     if format == "json" {
-        return Ok(
-            serde_json::to_string_pretty(&msgs).map_err(|e| Error::Sim(e.to_string()))? + "\n",
-        );
+        return Ok(crate::error::to_json_pretty(&msgs, "the exported messages")? + "\n");
     }
     let mut s = String::new();
     if what == "joints" {

@@ -24,13 +24,7 @@ const SCENES: [&str; 6] = [
 
 fn trial(hand: &HandModel, sc: &Scene, err: ObjectError) -> graspmap::execute::Trial {
     let human = load_hand("human");
-    let spec = TrialSpec {
-        hand: hand.name.clone(),
-        scene: sc.name.clone(),
-        object_error: err,
-        seed: 7,
-        hold_test: true,
-    };
+    let spec = TrialSpec::single(&hand.name, &sc.name, err, 7, true);
     run_trial(
         hand,
         sc,

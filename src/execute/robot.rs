@@ -81,6 +81,51 @@ impl Default for ControllerParams {
     }
 }
 
+impl ControllerParams {
+    /// Checks ranges (so no setting can make a trial hang or run away); returns a message
+    /// naming the bad field.
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        let range = |v: f32, lo: f32, hi: f32, n: &str, open_lo: bool| {
+            let ok = v.is_finite() && v <= hi && if open_lo { v > lo } else { v >= lo };
+            if ok {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{n} must be in {}{lo}, {hi}], got {v}",
+                    if open_lo { "(" } else { "[" }
+                ))
+            }
+        };
+        range(
+            self.approach_distance_m,
+            0.0,
+            1.0,
+            "approach_distance_m",
+            false,
+        )?;
+        range(self.overshoot_m, 0.0, 1.0, "overshoot_m", false)?;
+        range(self.speed_m_s, 0.0, 5.0, "speed_m_s", true)?;
+        range(self.alpha0, 0.0, 1.0, "alpha0", false)?;
+        range(self.side_angle_deg, 0.0, 90.0, "side_angle_deg", false)?;
+        range(self.lift_m, 0.0, 1.0, "lift_m", false)?;
+        range(self.lift_speed_m_s, 0.0, 5.0, "lift_speed_m_s", true)?;
+        range(self.hold_s, 0.0, 60.0, "hold_s", false)?;
+        if self.max_replans > 100 {
+            return Err(format!(
+                "max_replans must be <= 100, got {}",
+                self.max_replans
+            ));
+        }
+        if self.trace_every == 0 || self.trace_every > 10_000 {
+            return Err(format!(
+                "trace_every must be in [1, 10000], got {}",
+                self.trace_every
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// The robot's actuators and sensors on a simulated world.
 pub struct RobotIo<'a> {
     hand: &'a HandModel,
@@ -238,24 +283,6 @@ pub struct Execution {
     pub preshape_joints: Vec<(String, f32)>,
 }
 
-/// How far the open preshape reaches beyond the palm along the palm normal, m: the approach
-/// starts this much further back so nothing touches before the approach begins.
-pub fn reach_along_normal(hand: &HandModel, pre: &Preshape) -> f32 {
-    let q = hand.tree.expand(&pre.open);
-    let poses = hand.tree.forward_kinematics(&q, Pose::IDENTITY);
-    let palm_t_base = hand.base_t_palm().inverse();
-    let mut reach: f32 = 0.0;
-    for (i, l) in hand.tree.links.iter().enumerate() {
-        let palm_t_link = palm_t_base * poses[i];
-        let d = palm_t_link.rotation.inverse() * Vec3::Z;
-        for s in &l.collisions {
-            let p = palm_t_link.transform_point(crate::model::report::support(s, d));
-            reach = reach.max(p.z);
-        }
-    }
-    reach
-}
-
 fn palm_pose_to_base(hand: &HandModel, world_t_palm: Pose) -> Pose {
     world_t_palm * hand.base_t_palm().inverse()
 }
@@ -290,7 +317,7 @@ pub fn start_pose(
     cp: &ControllerParams,
 ) -> Result<Pose> {
     let (palm0, _, a, goal) = plan_frame(task, entry, cp);
-    let back = cp.approach_distance_m + reach_along_normal(hand, hand.preshape(&entry.preshape)?);
+    let back = cp.approach_distance_m + hand.reach_along_normal(hand.preshape(&entry.preshape)?);
     Ok(palm_pose_to_base(
         hand,
         Pose::from_parts(goal - a * back, palm0.rotation),
@@ -335,7 +362,7 @@ pub fn execute(
     let mut waypoints = Vec::new();
     io.hold_open(pre);
     // Settle in the preshape at the start, clear of the object by the hand's reach.
-    let back = cp.approach_distance_m + reach_along_normal(hand, pre);
+    let back = cp.approach_distance_m + hand.reach_along_normal(pre);
     let start = goal - a * back;
     let settle = (sim.settle_s / dt).round() as usize;
     for _ in 0..settle {

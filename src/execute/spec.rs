@@ -1,6 +1,7 @@
 //! What a trial is asked to do: the plain-data input of the execute stage.
 
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// The object-pose error injected into the robot's belief (SPEC §5):
 /// p̂_o = p_o + ρ·[cos β, sin β, 0], optionally a yaw error about z.
@@ -61,6 +62,26 @@ impl ObjectError {
         })
     }
 
+    /// A label for the condition: `none`, `rho50mm_beta60deg`, `yaw10deg` or both joined by `_`.
+    pub fn label(&self) -> String {
+        let mut parts = Vec::new();
+        if self.rho_m != 0.0 {
+            parts.push(format!(
+                "rho{:.0}mm_beta{:.0}deg",
+                self.rho_m * 1e3,
+                self.beta_rad.to_degrees()
+            ));
+        }
+        if self.yaw_rad != 0.0 {
+            parts.push(format!("yaw{:.0}deg", self.yaw_rad.to_degrees()));
+        }
+        if parts.is_empty() {
+            "none".into()
+        } else {
+            parts.join("_")
+        }
+    }
+
     /// The world-frame offset ρ[cos β, sin β, 0], m.
     pub fn offset(&self) -> [f64; 3] {
         [
@@ -71,17 +92,33 @@ impl ObjectError {
     }
 }
 
-/// One trial: which hand executes which scene, with what belief error and seed.
+/// One trial: which hand executes which scene, with what belief error, seed and parameter
+/// values. Built by a sweep's expansion (with a stable id and index) or by
+/// [`TrialSpec::single`] for a one-off run; recorded in every result and log.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrialSpec {
+    /// Position in the sweep's enumeration (the order of every output; 0 for a single trial).
+    #[serde(default)]
+    pub index: usize,
+    /// Stable id `hand/scene/condition[/param=value...]/rN`.
+    pub id: String,
     /// Hand name (folder under hands/).
     pub hand: String,
     /// Scene name (file stem under scenes/).
     pub scene: String,
+    /// Condition label, e.g. `none`, `rho50mm_beta60deg`, `yaw10deg`, `random3`.
+    #[serde(default = "none")]
+    pub condition: String,
+    /// Condition class for the summary: `none`, `rho50mm`, `yaw10deg`, `random`.
+    #[serde(default = "none")]
+    pub class: String,
     /// Error of the believed object pose.
     #[serde(default)]
     pub object_error: ObjectError,
+    /// Repeat number.
+    #[serde(default)]
+    pub repeat: u32,
     /// Seed (the physics is deterministic; the seed is recorded and reserved for randomised
     /// perturbations, so specs stay stable when those arrive).
     #[serde(default)]
@@ -89,7 +126,51 @@ pub struct TrialSpec {
     /// Run the hold test after closing (default: true).
     #[serde(default = "yes")]
     pub hold_test: bool,
+    /// The parameter values of this trial's `param_grid` point (name → value); the parameters
+    /// it runs with are the defaults, then the sweep's fixed `params`, then these.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, serde_json::Value>,
 }
+
+impl TrialSpec {
+    /// A one-off trial (no sweep): id `hand/scene/condition/r0`, index 0, no grid values.
+    pub fn single(
+        hand: &str,
+        scene: &str,
+        object_error: ObjectError,
+        seed: u64,
+        hold_test: bool,
+    ) -> TrialSpec {
+        let condition = object_error.label();
+        TrialSpec {
+            index: 0,
+            id: format!("{hand}/{scene}/{condition}/r0"),
+            hand: hand.into(),
+            scene: scene.into(),
+            class: condition.clone(),
+            condition,
+            object_error,
+            repeat: 0,
+            seed,
+            hold_test,
+            params: BTreeMap::new(),
+        }
+    }
+
+    /// The grid values as `name=value` labels joined by `/` ("" without a grid).
+    pub fn params_label(&self) -> String {
+        self.params
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join("/")
+    }
+}
+
+fn none() -> String {
+    "none".into()
+}
+
 /// serde default `true`.
 pub(crate) fn yes() -> bool {
     true

@@ -324,13 +324,13 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         self_contact |= hand_self_contacts(w) > 0;
     });
     let contacts = hand_object_contacts(human, &w);
-    let spec = TrialSpec {
-        hand: human.name.clone(),
-        scene: scene.name.clone(),
-        object_error: Default::default(),
-        seed: 0,
-        hold_test: false,
-    };
+    let spec = TrialSpec::single(
+        &human.name,
+        &scene.name,
+        super::spec::ObjectError::NONE,
+        0,
+        false,
+    );
     let after_close = w.object_pose();
     Ok(finish(
         human,
@@ -356,8 +356,8 @@ pub fn human_grasp_centre(human: Option<&HandModel>, grasp: crate::grasp::GraspT
         .unwrap_or([0.0; 3])
 }
 
-/// Human-readable summary of a trial, with VF errors against a reference when given.
-pub fn describe(t: &Trial, reference: Option<&Trial>) -> String {
+/// Human-readable summary of a trial (the VF errors are added by `trial::TrialOutcome::describe`).
+pub fn describe(t: &Trial) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let e = &t.spec.object_error;
@@ -470,22 +470,5 @@ pub fn describe(t: &Trial, reference: Option<&Trial>) -> String {
         "  flags: bound_hit {} blow_up {} object_fell {} no_contact {} self_contact {}",
         f.replan_bound_hit, f.blow_up, f.object_fell, f.no_contact, f.self_contact
     );
-    if let Some(r) = reference {
-        match (
-            crate::vf::decompose(&t.contact_set),
-            crate::vf::decompose(&r.contact_set),
-        ) {
-            (Ok(a), Ok(b)) => {
-                let _ = write!(
-                    s,
-                    "  robot VFs: {a}  human VFs: {b}  {}",
-                    crate::vf::compare(&a, &b)
-                );
-            }
-            (Err(e), _) | (_, Err(e)) => {
-                let _ = writeln!(s, "  VF evaluation failed: {e}");
-            }
-        }
-    }
     s
 }

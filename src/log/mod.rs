@@ -6,14 +6,12 @@
 //! are written by independent rayon workers without coordination, and a killed sweep leaves at
 //! most the in-flight trials unwritten (each log is written to a temp file and renamed).
 
-use crate::error::{Error, Result};
+use crate::error::{to_json, Error, Result};
 use crate::execute::trial::PoseRecord;
-use crate::execute::Trial;
 use crate::math::{Pose, Quat, Vec3};
 use crate::model::urdf::Geometry;
-use crate::sweep::record::TrialRecord;
-use crate::sweep::run::{SweepConfig, SweepModels};
-use crate::sweep::spec::PlannedTrial;
+use crate::model::Models;
+use crate::trial::{TrialOutcome, TrialRecord};
 use serde_json::{json, Value};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -139,31 +137,35 @@ fn attach_name(path: &Path) -> String {
     }
 }
 
-/// The parameters a trial ran with, recorded in the log's metadata, plus extra entries (a
-/// replay records what it changed).
+/// What a log records besides the outcome: provenance for replay and reports.
 #[derive(Clone, Debug, Default)]
-pub struct LogParams {
-    /// Physics parameters.
-    pub sim: crate::sim::SimParams,
-    /// Controller parameters.
-    pub controller: crate::execute::ControllerParams,
-    /// Extra metadata entries.
+pub struct LogMeta {
+    /// The sweep spec the trial came from, as JSON (empty for a one-off trial).
+    pub sweep_spec: String,
+    /// Configuration fingerprint (spec + input files + version).
+    pub config_hash: String,
+    /// Extra metadata entries (a replay records what it changed).
     pub extra: BTreeMap<String, String>,
 }
 
-/// Builds the MCAP bytes of one trial.
-pub fn write_trial_log(
-    models: &SweepModels,
-    cfg: &SweepConfig,
-    plan: &PlannedTrial,
-    rec: &TrialRecord,
-    t: &Trial,
-    reference: &Trial,
-    params: &LogParams,
-) -> Result<Vec<u8>> {
-    let hand = &models.hands[&plan.hand];
-    let scene = &models.scenes[&plan.scene];
-    let err = |e: mcap::McapError| Error::Sim(format!("writing the MCAP log of {}: {e}", plan.id));
+/// The MCAP bytes of one trial's log. Needs a finished robot trial and its reference
+/// (`outcome.trial` and `outcome.reference`); reads `models` only for link shapes and the input
+/// files it attaches.
+pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<Vec<u8>> {
+    let plan = &outcome.spec;
+    let missing = |what: &str| Error::encode(format!("the MCAP log of {}", plan.id), what);
+    let t = outcome
+        .trial
+        .as_ref()
+        .ok_or_else(|| missing("the trial did not finish"))?;
+    if outcome.reference.is_none() {
+        return Err(missing("the human reference did not finish"));
+    }
+    let rec = TrialRecord::of(outcome, &meta.config_hash);
+    let hand = models.hand(&plan.hand)?;
+    let scene = models.scene(&plan.scene)?;
+    let what = format!("the MCAP log of {}", plan.id);
+    let err = |e: mcap::McapError| Error::encode(what.clone(), e);
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(1)
@@ -200,11 +202,8 @@ pub fn write_trial_log(
             log_time: ns(t),
             publish_time: ns(t),
         };
-        w.write_to_known_channel(
-            &h,
-            &serde_json::to_vec(v).map_err(|e| Error::Sim(e.to_string()))?,
-        )
-        .map_err(err)
+        w.write_to_known_channel(&h, to_json(v, &format!("{topic} message"))?.as_bytes())
+            .map_err(err)
     };
     let names: Vec<String> = hand.tree.joints.iter().map(|j| j.name.clone()).collect();
     let world_t_object = pose_of(&t.true_object_pose);
@@ -319,8 +318,8 @@ pub fn write_trial_log(
             )
         })
         .collect();
-    let robot_vf = crate::vf::decompose(&t.contact_set).ok();
-    let human_vf = crate::vf::decompose(&reference.contact_set).ok();
+    let robot_vf = outcome.robot_vf.as_ref();
+    let human_vf = outcome.human_vf.as_ref();
     for (d, color) in [
         (&robot_vf, json!({ "r": 0.1, "g": 0.8, "b": 0.1, "a": 1.0 })),
         (&human_vf, json!({ "r": 0.9, "g": 0.2, "b": 0.9, "a": 1.0 })),
@@ -389,9 +388,9 @@ pub fn write_trial_log(
         &mut w,
         "/vf",
         t_close,
-        &json!({ "timestamp": ts(t_close), "robot": robot_vf, "human": human_vf, "comparison": match (&robot_vf, &human_vf) { (Some(a), Some(b)) => serde_json::to_value(crate::vf::compare(a, b)).unwrap_or(Value::Null), _ => Value::Null } }),
+        &json!({ "timestamp": ts(t_close), "robot": robot_vf, "human": human_vf, "comparison": outcome.comparison }),
     )?;
-    let mut trial_json = serde_json::to_value(t).map_err(|e| Error::Sim(e.to_string()))?;
+    let mut trial_json = serde_json::to_value(t).map_err(|e| Error::encode(&what, e))?;
     if let Some(o) = trial_json.as_object_mut() {
         o.remove("trace");
     }
@@ -414,25 +413,22 @@ pub fn write_trial_log(
             .to_string(),
     );
     md.insert("rapier_version".to_string(), RAPIER_VERSION.to_string());
-    md.insert(
-        "sweep_spec".to_string(),
-        serde_json::to_string(&cfg.spec).unwrap_or_default(),
-    );
+    md.insert("sweep_spec".to_string(), meta.sweep_spec.clone());
     md.insert(
         "trial_plan".to_string(),
-        serde_json::to_string(plan).unwrap_or_default(),
+        to_json(plan, "metadata trial_plan")?,
     );
     md.insert("trial_seed".to_string(), plan.seed.to_string());
-    md.insert("config_hash".to_string(), models.config_hash.clone());
+    md.insert("config_hash".to_string(), meta.config_hash.clone());
     md.insert(
         "sim_params".to_string(),
-        serde_json::to_string(&params.sim).unwrap_or_default(),
+        to_json(&outcome.params.sim, "metadata sim_params")?,
     );
     md.insert(
         "controller_params".to_string(),
-        serde_json::to_string(&params.controller).unwrap_or_default(),
+        to_json(&outcome.params.controller, "metadata controller_params")?,
     );
-    for (k, v) in &params.extra {
+    for (k, v) in &meta.extra {
         md.insert(k.clone(), v.clone());
     }
     w.write_metadata(&mcap::records::Metadata {
@@ -440,23 +436,7 @@ pub fn write_trial_log(
         metadata: md,
     })
     .map_err(err)?;
-    let mut files: Vec<std::path::PathBuf> = Vec::new();
-    for dir in [&hand.dir, &models.human.dir] {
-        for f in ["hand.json", "preshapes.json", "mapping.json"] {
-            files.push(dir.join(f));
-        }
-    }
-    files.push(hand.tree.path.clone());
-    files.push(models.human.tree.path.clone());
-    files.push(scene.path.clone());
-    for o in std::iter::once(&scene.object).chain(scene.fixtures.iter().map(|(f, _)| f)) {
-        files.push(o.path.clone());
-        if o.path.with_extension("json").is_file() {
-            files.push(o.path.with_extension("json"));
-        }
-    }
-    files.sort();
-    files.dedup();
+    let files = models.trial_files(hand, scene);
     for f in files {
         let data = std::fs::read(&f).map_err(|e| Error::Io {
             path: f.clone(),

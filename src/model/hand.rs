@@ -598,6 +598,25 @@ impl HandModel {
         self.link_finger[l.0]
     }
 
+    /// How far the open preshape reaches beyond the palm along the palm normal, m (forward
+    /// kinematics of the collision shapes): an approach starts this much further back so
+    /// nothing touches before it begins.
+    pub fn reach_along_normal(&self, pre: &Preshape) -> f32 {
+        let q = self.tree.expand(&pre.open);
+        let poses = self.tree.forward_kinematics(&q, Pose::IDENTITY);
+        let palm_t_base = self.base_t_palm().inverse();
+        let mut reach: f32 = 0.0;
+        for (i, l) in self.tree.links.iter().enumerate() {
+            let palm_t_link = palm_t_base * poses[i];
+            let d = palm_t_link.rotation.inverse() * crate::math::Vec3::Z;
+            for s in &l.collisions {
+                let p = palm_t_link.transform_point(super::report::support(s, d));
+                reach = reach.max(p.z);
+            }
+        }
+        reach
+    }
+
     /// Pose of the palm frame in the root (base) link frame at q = 0 (the palm is on the root
     /// body through fixed joints in every shipped hand; checked by `validate`).
     pub fn base_t_palm(&self) -> Pose {

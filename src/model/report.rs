@@ -196,12 +196,7 @@ impl HandReport {
             preshapes: hand
                 .preshapes
                 .values()
-                .map(|p| {
-                    (
-                        p.name.clone(),
-                        crate::execute::robot::reach_along_normal(hand, p),
-                    )
-                })
+                .map(|p| (p.name.clone(), hand.reach_along_normal(p)))
                 .collect(),
             mapping: hand
                 .mapping

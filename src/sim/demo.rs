@@ -10,7 +10,7 @@ use crate::model::{HandModel, ObjectModel};
 use serde::{Deserialize, Serialize};
 
 /// Where the palm faces the object from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Placement {
     /// Palm normal horizontal (+x world), palm x axis pointing down (index finger on top).

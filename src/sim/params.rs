@@ -73,8 +73,13 @@ impl SimParams {
                 "gravity, hand_friction and settle_s must be finite (friction, settle >= 0)".into(),
             );
         }
-        if self.solver_iterations == 0 || self.dt > 0.02 {
-            return Err("solver_iterations must be >= 1 and dt <= 0.02 s".into());
+        if self.solver_iterations == 0 || self.solver_iterations > 1000 || self.dt > 0.02 {
+            return Err("solver_iterations must be in [1, 1000] and dt <= 0.02 s".into());
+        }
+        if self.dt < 1e-5 || self.close_timeout_s > 60.0 || self.settle_s > 10.0 {
+            return Err(
+                "dt must be >= 1e-5 s, close_timeout_s <= 60 s and settle_s <= 10 s".into(),
+            );
         }
         Ok(())
     }

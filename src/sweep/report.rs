@@ -3,10 +3,10 @@
 //! paper's error figure: position / orientation × no error / ρ, grasps on x, a bar per hand with
 //! the min–max spread over directions). Deterministic: same records → same bytes.
 
-use super::record::TrialRecord;
-use super::run::write_atomic;
 use super::spec::SweepSpec;
+use crate::error::write_atomic;
 use crate::error::{Error, Result};
+use crate::trial::TrialRecord;
 use crate::GraspType;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -62,6 +62,9 @@ pub struct SummaryRow {
     pub grasp_label: String,
     /// Condition class (`none`, `rho50mm`, …).
     pub condition: String,
+    /// The swept parameter values of the group (`name=value/...`; absent without a grid).
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub params: String,
     /// Trials.
     pub trials: usize,
     /// Failed trials.
@@ -90,19 +93,25 @@ fn label(g: u8) -> String {
         .unwrap_or_else(|_| format!("grasp {g}"))
 }
 
-/// Groups records into summary rows, in (hand, grasp, condition) order.
+/// Groups records into summary rows, in (hand, grasp, condition, parameter values) order.
 pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
-    let mut groups: BTreeMap<(String, u8, String), Vec<&TrialRecord>> = BTreeMap::new();
+    type Key = (String, u8, String, String);
+    let mut groups: BTreeMap<Key, Vec<&TrialRecord>> = BTreeMap::new();
     for r in records {
         groups
-            .entry((r.plan.hand.clone(), r.grasp, r.plan.class.clone()))
+            .entry((
+                r.plan.hand.clone(),
+                r.grasp,
+                r.plan.class.clone(),
+                r.plan.params_label(),
+            ))
             .or_default()
             .push(r);
     }
     groups
         .into_iter()
-        .map(|((hand, grasp, condition), rs)| {
-            let ok: Vec<&&TrialRecord> = rs.iter().filter(|r| r.status == "ok").collect();
+        .map(|((hand, grasp, condition, params), rs)| {
+            let ok: Vec<&&TrialRecord> = rs.iter().filter(|r| r.status.is_ok()).collect();
             let pos: Vec<f64> = ok.iter().filter_map(|r| r.position_error_mm).collect();
             let ori: Vec<f64> = ok.iter().filter_map(|r| r.orientation_error_deg).collect();
             let mut unmatched = BTreeMap::new();
@@ -118,6 +127,7 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 grasp,
                 grasp_label: label(grasp),
                 condition,
+                params,
                 trials: rs.len(),
                 failed: rs.len() - ok.len(),
                 position_error_mm: stat(&pos),
@@ -148,9 +158,21 @@ fn opt(v: Option<f64>, p: usize) -> String {
     v.map(|x| format!("{x:.p$}")).unwrap_or_default()
 }
 
-/// `trials.csv` text.
+/// `trials.csv` text: one row per trial; a sweep with a `param_grid` gets one more column per
+/// swept parameter, after `steps`.
 pub fn trials_csv(records: &[TrialRecord]) -> String {
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps\n");
+    let grid: Vec<String> = records
+        .iter()
+        .flat_map(|r| r.plan.params.keys().cloned())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps");
+    for g in &grid {
+        s.push(',');
+        s.push_str(g);
+    }
+    s.push('\n');
     for r in records {
         let p = &r.plan;
         let q = |x: &str| {
@@ -160,7 +182,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
                 x.to_string()
             }
         };
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{},{},{},{},{},{},{:.6},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{},{:.4},{}",
             p.index,
@@ -197,6 +219,11 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             r.sim_time_s,
             r.steps
         );
+        for g in &grid {
+            let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();
+            let _ = write!(s, ",{v}");
+        }
+        s.push('\n');
     }
     s
 }
@@ -204,15 +231,21 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
 /// `report.md` text.
 pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord]) -> String {
     let mut s = String::new();
-    let failed = records.iter().filter(|r| r.status != "ok").count();
+    let failed = records.iter().filter(|r| !r.status.is_ok()).count();
     let _ = writeln!(s, "# Sweep '{}'\n\n{}\n\n{} trials, {} failed. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the trials of the condition (the six directions for ρ).\n", spec.name, spec.description, records.len(), failed);
     let mut classes: Vec<String> = rows.iter().map(|r| r.condition.clone()).collect();
     classes.sort();
     classes.dedup();
+    let grid = rows.iter().any(|r| !r.params.is_empty());
     for c in classes {
         let _ = writeln!(s, "## Condition `{c}`\n");
-        let _ = writeln!(s, "| hand | grasp | trials | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+        let (pc, pd) = if grid {
+            (" parameters |", "---|")
+        } else {
+            ("", "")
+        };
+        let _ = writeln!(s, "| hand | grasp |{pc} trials | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
+        let _ = writeln!(s, "|---|---|{pd}---|---|---|---|---|---|---|");
         for r in rows.iter().filter(|r| r.condition == c) {
             let st = |x: &Stat| match (x.mean, x.std, x.min, x.max) {
                 (Some(m), Some(sd), Some(lo), Some(hi)) if x.n > 1 => {
@@ -232,10 +265,15 @@ pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord])
             };
             let _ = writeln!(
                 s,
-                "| {} | {} {} | {}{} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
+                "| {} | {} {} |{} {}{} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
                 r.hand,
                 r.grasp,
                 r.grasp_label,
+                if grid {
+                    format!(" {} |", r.params)
+                } else {
+                    String::new()
+                },
                 r.trials,
                 if r.failed > 0 {
                     format!(" ({} failed)", r.failed)
@@ -265,8 +303,16 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
     classes.sort_by_key(|c| (c != "none", c.clone()));
     classes.dedup();
     classes.truncate(2);
+    // One bar series per hand, or per hand and parameter values in a sweep with a grid.
+    let series = |r: &SummaryRow| {
+        if r.params.is_empty() {
+            r.hand.clone()
+        } else {
+            format!("{} {}", r.hand, r.params)
+        }
+    };
     let hands: Vec<String> = {
-        let mut h: Vec<String> = rows.iter().map(|r| r.hand.clone()).collect();
+        let mut h: Vec<String> = rows.iter().map(series).collect();
         h.sort();
         h.dedup();
         h
@@ -280,13 +326,17 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
     {
         let root = SVGBackend::with_string(&mut svg, (1100, 720)).into_drawing_area();
         root.fill(&WHITE)
-            .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+            .map_err(|e| Error::encode("errors.svg", e))?;
         let panels = root.split_evenly((2, classes.len().max(1)));
         let colors = [
             RGBColor(31, 119, 180),
             RGBColor(255, 127, 14),
             RGBColor(44, 160, 44),
             RGBColor(214, 39, 40),
+            RGBColor(148, 103, 189),
+            RGBColor(140, 86, 75),
+            RGBColor(227, 119, 194),
+            RGBColor(127, 127, 127),
         ];
         for (pi, area) in panels.iter().enumerate() {
             let metric = pi / classes.len().max(1);
@@ -327,7 +377,7 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                 .x_label_area_size(30)
                 .y_label_area_size(45)
                 .build_cartesian_2d(0f64..grasps.len() as f64, 0f64..ymax)
-                .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                .map_err(|e| Error::encode("errors.svg", e))?;
             let gl = grasps.clone();
             chart
                 .configure_mesh()
@@ -342,14 +392,14 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                     }
                 })
                 .draw()
-                .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                .map_err(|e| Error::encode("errors.svg", e))?;
             let w = 0.8 / hands.len().max(1) as f64;
             for (hi, h) in hands.iter().enumerate() {
                 let c = colors[hi % colors.len()];
                 for (gi, g) in grasps.iter().enumerate() {
                     let Some(r) = rows
                         .iter()
-                        .find(|r| r.hand == *h && r.grasp == *g && r.condition == class)
+                        .find(|r| series(r) == *h && r.grasp == *g && r.condition == class)
                     else {
                         continue;
                     };
@@ -361,7 +411,7 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                             [(x0, 0.0), (x0 + w * 0.9, m)],
                             c.filled(),
                         )))
-                        .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                        .map_err(|e| Error::encode("errors.svg", e))?;
                     if let (Some(lo), Some(hi2)) = (st.min, st.max) {
                         let xm = x0 + w * 0.45;
                         chart
@@ -369,7 +419,7 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                                 vec![(xm, lo), (xm, hi2)],
                                 BLACK.stroke_width(1),
                             )))
-                            .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                            .map_err(|e| Error::encode("errors.svg", e))?;
                     }
                 }
                 if pi == 0 {
@@ -378,7 +428,7 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                             [(0.0, 0.0), (0.0, 0.0)],
                             c.filled(),
                         )))
-                        .map_err(|e| Error::Sim(format!("plot: {e}")))?
+                        .map_err(|e| Error::encode("errors.svg", e))?
                         .label(h.clone())
                         .legend(move |(x, y)| {
                             Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled())
@@ -391,11 +441,10 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                     .border_style(BLACK)
                     .background_style(WHITE.mix(0.8))
                     .draw()
-                    .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+                    .map_err(|e| Error::encode("errors.svg", e))?;
             }
         }
-        root.present()
-            .map_err(|e| Error::Sim(format!("plot: {e}")))?;
+        root.present().map_err(|e| Error::encode("errors.svg", e))?;
     }
     Ok(svg)
 }
@@ -404,7 +453,7 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
 pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
     let rows = summarize(records);
     write_atomic(&out.join("trials.csv"), trials_csv(records).as_bytes())?;
-    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| r.status != "ok").count(), "rows": rows });
+    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "rows": rows });
     write_atomic(
         &out.join("summary.json"),
         serde_json::to_string_pretty(&summary)

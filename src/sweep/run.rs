@@ -3,16 +3,16 @@
 //! keeps every finished trial and `--resume` skips them. Sharding runs a deterministic slice;
 //! `merge` joins shard folders into the same report a single run writes.
 
-use super::record::TrialRecord;
 use super::report::write_report;
-use super::spec::{fnv1a, PlannedTrial, Shard, SweepSpec};
-use crate::error::{Error, Result};
-use crate::execute::{run_human_reference, run_trial, ControllerParams, Trial, TrialSpec};
-use crate::model::{HandModel, Scene};
-use crate::sim::SimParams;
+use super::spec::{Shard, SweepSpec};
+use crate::error::{io_err, to_json, to_json_pretty, write_atomic, Error, Result};
+use crate::execute::TrialSpec;
+use crate::model::Models;
+use crate::trial::{Params, SharedReference, TrialOutcome, TrialRecord};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Everything a sweep run needs, resolved.
 #[derive(Clone, Debug)]
@@ -50,174 +50,86 @@ pub struct SweepOutcome {
     pub failed: usize,
 }
 
-/// Models loaded once and shared by every trial.
-pub struct SweepModels {
-    /// Robot hands by name.
-    pub hands: BTreeMap<String, HandModel>,
-    /// The human hand (references).
-    pub human: HandModel,
-    /// Scenes by stem.
-    pub scenes: BTreeMap<String, Scene>,
-    /// Configuration fingerprint (hex).
-    pub config_hash: String,
+/// The configuration fingerprint of a sweep: its spec, the graspmap version and every input
+/// file of `models`.
+pub fn config_hash(models: &Models, spec: &SweepSpec) -> Result<String> {
+    let spec_json = serde_json::to_vec(spec).map_err(|e| Error::encode("the sweep spec", e))?;
+    Ok(models.fingerprint(&[
+        ("spec", &spec_json),
+        ("version", env!("CARGO_PKG_VERSION").as_bytes()),
+    ]))
 }
 
-fn io_err(path: &Path, err: std::io::Error) -> Error {
-    Error::Io {
-        path: path.to_path_buf(),
-        err,
+/// Loads the hands and scenes of a sweep.
+pub fn load_models(cfg: &SweepConfig) -> Result<Models> {
+    Models::load(
+        &cfg.hands_dir,
+        &cfg.scenes_dir,
+        &cfg.spec.hands,
+        &cfg.spec.scenes,
+    )
+}
+
+/// The human references the trials need: one per scene and physics setting (the reference does
+/// not depend on the controller), made in parallel.
+fn references(
+    models: &Models,
+    jobs: &[(TrialSpec, Params)],
+) -> Result<BTreeMap<(String, String), SharedReference>> {
+    let mut keys: BTreeMap<(String, String), Params> = BTreeMap::new();
+    for (t, p) in jobs {
+        keys.insert(
+            (t.scene.clone(), to_json(&p.sim, "simulation parameters")?),
+            *p,
+        );
     }
-}
-
-/// Writes `bytes` to `path` atomically: a temp file in the same folder, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, bytes).map_err(|e| io_err(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
-}
-
-fn add_dir_files(dir: &Path, parts: &mut Vec<(String, Vec<u8>)>) {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map(|rd| {
-            rd.filter_map(|e| e.ok())
-                .map(|e| e.path())
-                .filter(|p| p.is_file())
-                .collect()
+    let keys: Vec<((String, String), Params)> = keys.into_iter().collect();
+    Ok(keys
+        .par_iter()
+        .map(|((scene, sim), p)| {
+            let r: SharedReference = crate::trial::reference(models, scene, p)
+                .map(Arc::new)
+                .map_err(|e| e.to_string());
+            ((scene.clone(), sim.clone()), r)
         })
-        .unwrap_or_default();
-    files.sort();
-    for f in files {
-        if let Ok(b) = std::fs::read(&f) {
-            parts.push((f.display().to_string(), b));
-        }
-    }
+        .collect())
 }
 
-/// Loads hands, the human hand and scenes; computes the configuration fingerprint.
-pub fn load_models(cfg: &SweepConfig) -> Result<SweepModels> {
-    let mut hands = BTreeMap::new();
-    let mut parts: Vec<(String, Vec<u8>)> = vec![
-        (
-            "spec".into(),
-            serde_json::to_vec(&cfg.spec).unwrap_or_default(),
-        ),
-        (
-            "version".into(),
-            env!("CARGO_PKG_VERSION").as_bytes().to_vec(),
-        ),
-    ];
-    for h in &cfg.spec.hands {
-        let dir = crate::model::hand::resolve_hand_dir(&cfg.hands_dir, h)?;
-        add_dir_files(&dir, &mut parts);
-        hands.insert(h.clone(), HandModel::load(&dir)?);
-    }
-    let human_dir = cfg.hands_dir.join("human");
-    add_dir_files(&human_dir, &mut parts);
-    let human = HandModel::load(&human_dir)?;
-    let mut scenes = BTreeMap::new();
-    for s in &cfg.spec.scenes {
-        let p = cfg.scenes_dir.join(format!("{s}.json"));
-        if !p.is_file() {
-            return Err(Error::Usage(format!(
-                "unknown scene '{s}': {} not found",
-                p.display()
-            )));
-        }
-        let sc = Scene::load(&p)?;
-        if let Ok(b) = std::fs::read(&p) {
-            parts.push((p.display().to_string(), b));
-        }
-        for o in std::iter::once(&sc.object).chain(sc.fixtures.iter().map(|(f, _)| f)) {
-            for q in [o.path.clone(), o.path.with_extension("json")] {
-                if let Ok(b) = std::fs::read(&q) {
-                    parts.push((q.display().to_string(), b));
-                }
-            }
-        }
-        scenes.insert(s.clone(), sc);
-    }
-    // Paths differ between machines; hash file names (not folders) and contents.
-    let flat: Vec<Vec<u8>> = parts
-        .iter()
-        .flat_map(|(n, b)| {
-            [
-                Path::new(n)
-                    .file_name()
-                    .map(|f| f.to_string_lossy().as_bytes().to_vec())
-                    .unwrap_or_default(),
-                b.clone(),
-            ]
+fn reference_of<'a>(
+    refs: &'a BTreeMap<(String, String), SharedReference>,
+    t: &TrialSpec,
+    p: &Params,
+) -> Result<&'a SharedReference> {
+    let key = (t.scene.clone(), to_json(&p.sim, "simulation parameters")?);
+    refs.get(&key)
+        .ok_or_else(|| Error::Usage(format!("no human reference made for trial {}", t.id)))
+}
+
+/// Runs trials through the one trial door, in parallel on the current rayon pool, each with its
+/// parameters; outcomes come back in input order.
+pub fn run_trials(models: &Models, jobs: &[(TrialSpec, Params)]) -> Result<Vec<TrialOutcome>> {
+    let refs = references(models, jobs)?;
+    jobs.par_iter()
+        .map(|(t, p)| crate::trial::run_against(models, t, p, reference_of(&refs, t, p)?))
+        .collect()
+}
+
+/// Every robot hand of `models` on every scene under perfect data (SPEC §5's first experiment),
+/// in (hand, scene) order.
+pub fn perfect_data(models: &Models, params: &Params) -> Result<Vec<TrialOutcome>> {
+    let jobs: Vec<(TrialSpec, Params)> = models
+        .hands
+        .keys()
+        .flat_map(|h| {
+            models.scenes.keys().map(move |s| {
+                (
+                    TrialSpec::single(h, s, crate::execute::ObjectError::NONE, 0, true),
+                    *params,
+                )
+            })
         })
         .collect();
-    let refs: Vec<&[u8]> = flat.iter().map(|v| v.as_slice()).collect();
-    Ok(SweepModels {
-        hands,
-        human,
-        scenes,
-        config_hash: format!("{:016x}", fnv1a(&refs)),
-    })
-}
-
-/// Runs one planned trial against its human reference; never panics, never aborts the sweep.
-pub fn run_planned(
-    m: &SweepModels,
-    p: &PlannedTrial,
-    reference: &std::result::Result<Trial, String>,
-    hold: bool,
-    sim: &SimParams,
-    cp: &ControllerParams,
-) -> (TrialRecord, Option<Trial>) {
-    let hand = &m.hands[&p.hand];
-    let scene = &m.scenes[&p.scene];
-    let spec = TrialSpec {
-        hand: p.hand.clone(),
-        scene: p.scene.clone(),
-        object_error: p.object_error,
-        seed: p.seed,
-        hold_test: hold,
-    };
-    let hc = crate::execute::trial::human_grasp_centre(Some(&m.human), scene.grasp);
-    let r = match reference {
-        Ok(r) => r,
-        Err(e) => {
-            return (
-                TrialRecord::failed(
-                    p,
-                    &m.config_hash,
-                    scene.grasp.id(),
-                    format!("human reference failed: {e}"),
-                ),
-                None,
-            )
-        }
-    };
-    match run_trial(hand, scene, &spec, hc, sim, cp) {
-        Ok(t) => match (
-            crate::vf::decompose(&t.contact_set),
-            crate::vf::decompose(&r.contact_set),
-        ) {
-            (Ok(a), Ok(b)) => {
-                let cmp = crate::vf::compare(&a, &b);
-                (TrialRecord::ok(p, &m.config_hash, &t, &a, &cmp), Some(t))
-            }
-            (Err(e), _) | (_, Err(e)) => (
-                TrialRecord::failed(
-                    p,
-                    &m.config_hash,
-                    scene.grasp.id(),
-                    format!("VF evaluation: {e}"),
-                ),
-                Some(t),
-            ),
-        },
-        Err(e) => (
-            TrialRecord::failed(p, &m.config_hash, scene.grasp.id(), e.to_string()),
-            None,
-        ),
-    }
+    run_trials(models, &jobs)
 }
 
 fn read_record(path: &Path) -> Option<TrialRecord> {
@@ -227,6 +139,7 @@ fn read_record(path: &Path) -> Option<TrialRecord> {
 /// Runs a sweep (or one shard of it) into `cfg.out`.
 pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     let models = load_models(cfg)?;
+    let hash = config_hash(&models, &cfg.spec)?;
     let trials_dir = cfg.out.join("trials");
     let logs_dir = cfg.out.join("logs");
     for d in [&cfg.out, &trials_dir] {
@@ -238,28 +151,23 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     // Probe writability before spending minutes of simulation.
     write_atomic(&cfg.out.join(".write-test"), b"ok")?;
     let _ = std::fs::remove_file(cfg.out.join(".write-test"));
-    let sweep_json = serde_json::json!({ "spec": cfg.spec, "config_hash": models.config_hash, "graspmap": env!("CARGO_PKG_VERSION"), "shard": cfg.shard });
-    write_atomic(
-        &cfg.out.join("sweep.json"),
-        serde_json::to_string_pretty(&sweep_json)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
+    write_sweep_json(&cfg.out, &cfg.spec, Some(&hash), cfg.shard)?;
 
-    let all = cfg.spec.trials();
-    let slice: Vec<PlannedTrial> = all
+    let slice: Vec<TrialSpec> = cfg
+        .spec
+        .trials()
         .into_iter()
         .filter(|t| cfg.shard.map(|s| s.owns(t.index)).unwrap_or(true))
         .collect();
     let record_path =
-        |p: &PlannedTrial| trials_dir.join(format!("{}.json", TrialRecord::file_stem(&p.id)));
+        |t: &TrialSpec| trials_dir.join(format!("{}.json", TrialRecord::file_stem(&t.id)));
     let mut skipped = 0;
-    let mut todo = Vec::new();
-    for p in &slice {
-        let rp = record_path(p);
+    let mut todo: Vec<(TrialSpec, Params)> = Vec::new();
+    for t in &slice {
+        let rp = record_path(t);
         if cfg.resume {
             if let Some(r) = read_record(&rp) {
-                if r.config_hash == models.config_hash && r.plan == *p {
+                if r.config_hash == hash && r.plan == *t {
                     skipped += 1;
                     continue;
                 }
@@ -267,14 +175,13 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         } else if rp.exists() {
             std::fs::remove_file(&rp).map_err(|e| io_err(&rp, e))?;
         }
-        todo.push(p.clone());
+        let p = cfg.spec.params_for(t).map_err(Error::Usage)?;
+        todo.push((t.clone(), p));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.threads)
         .build()
         .map_err(|e| Error::Usage(format!("thread pool: {e}")))?;
-    let sim = SimParams::default();
-    let cp = ControllerParams::default();
     let bar = if cfg.progress {
         indicatif::ProgressBar::new(todo.len() as u64)
     } else {
@@ -287,56 +194,32 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let failed_now = std::sync::atomic::AtomicUsize::new(0);
-    let scenes_needed: Vec<String> = todo
-        .iter()
-        .map(|p| p.scene.clone())
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .collect();
+    let meta = crate::log::LogMeta {
+        sweep_spec: to_json(&cfg.spec, "the sweep spec")?,
+        config_hash: hash.clone(),
+        extra: Default::default(),
+    };
     let results: Vec<Result<()>> = pool.install(|| {
-        let refs: BTreeMap<String, std::result::Result<Trial, String>> = scenes_needed
-            .par_iter()
-            .map(|s| {
-                (
-                    s.clone(),
-                    run_human_reference(&models.human, &models.scenes[s], &sim)
-                        .map_err(|e| e.to_string()),
-                )
-            })
-            .collect();
+        let refs = match references(&models, &todo) {
+            Ok(r) => r,
+            Err(e) => return vec![Err(e)],
+        };
         todo.par_iter()
-            .map(|p| {
-                let (rec, trial) =
-                    run_planned(&models, p, &refs[&p.scene], cfg.spec.hold_test, &sim, &cp);
-                if cfg.logs {
-                    if let (Some(t), Ok(r)) = (&trial, &refs[&p.scene]) {
-                        let path = logs_dir.join(format!("{}.mcap", TrialRecord::file_stem(&p.id)));
-                        let bytes = crate::log::write_trial_log(
-                            &models,
-                            cfg,
-                            p,
-                            &rec,
-                            t,
-                            r,
-                            &crate::log::LogParams {
-                                sim,
-                                controller: cp,
-                                extra: Default::default(),
-                            },
-                        )?;
-                        write_atomic(&path, &bytes)?;
-                    }
+            .map(|(t, p)| {
+                let o = crate::trial::run_against(&models, t, p, reference_of(&refs, t, p)?)?;
+                if cfg.logs && o.trial.is_some() && o.reference.is_some() {
+                    let path = logs_dir.join(format!("{}.mcap", TrialRecord::file_stem(&t.id)));
+                    write_atomic(&path, &crate::log::write(&o, &models, &meta)?)?;
                 }
-                if rec.status != "ok" {
+                let rec = TrialRecord::of(&o, &hash);
+                if !rec.status.is_ok() {
                     let n = failed_now.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     bar.set_message(n.to_string());
                 }
                 // The record is written last: its presence marks the trial complete.
                 write_atomic(
-                    &record_path(p),
-                    serde_json::to_string_pretty(&rec)
-                        .map_err(|e| Error::Sim(e.to_string()))?
-                        .as_bytes(),
+                    &record_path(t),
+                    to_json_pretty(&rec, "a trial record")?.as_bytes(),
                 )?;
                 bar.inc(1);
                 Ok(())
@@ -349,9 +232,9 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     }
     let records: Vec<TrialRecord> = slice
         .iter()
-        .filter_map(|p| read_record(&record_path(p)))
+        .filter_map(|t| read_record(&record_path(t)))
         .collect();
-    let failed = records.iter().filter(|r| r.status != "ok").count();
+    let failed = records.iter().filter(|r| !r.status.is_ok()).count();
     if cfg.shard.is_none() {
         write_report(&cfg.out, &cfg.spec, &records)?;
     }
@@ -361,6 +244,20 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         skipped,
         failed,
     })
+}
+
+/// `sweep.json`: the spec, the configuration hash, the graspmap version and the shard.
+fn write_sweep_json(
+    out: &Path,
+    spec: &SweepSpec,
+    hash: Option<&String>,
+    shard: Option<Shard>,
+) -> Result<()> {
+    let v = serde_json::json!({ "spec": spec, "config_hash": hash, "graspmap": env!("CARGO_PKG_VERSION"), "shard": shard });
+    write_atomic(
+        &out.join("sweep.json"),
+        to_json_pretty(&v, "sweep.json")?.as_bytes(),
+    )
 }
 
 /// Joins shard folders into `out`: copies their trial records (and logs) and writes the report.
@@ -426,18 +323,10 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
     for r in &recs {
         write_atomic(
             &trials_dir.join(format!("{}.json", TrialRecord::file_stem(&r.plan.id))),
-            serde_json::to_string_pretty(r)
-                .map_err(|e| Error::Sim(e.to_string()))?
-                .as_bytes(),
+            to_json_pretty(r, "a trial record")?.as_bytes(),
         )?;
     }
-    let sweep_json = serde_json::json!({ "spec": spec, "config_hash": hash, "graspmap": env!("CARGO_PKG_VERSION"), "shard": null });
-    write_atomic(
-        &out.join("sweep.json"),
-        serde_json::to_string_pretty(&sweep_json)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
+    write_sweep_json(out, &spec, hash.as_ref(), None)?;
     write_report(out, &spec, &recs)?;
     Ok(recs.len())
 }

@@ -3,8 +3,11 @@
 
 use crate::error::{Error, Result};
 use crate::execute::spec::yes;
-use crate::execute::ObjectError;
+use crate::execute::{ObjectError, TrialSpec};
+use crate::trial::Params;
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The default sweep (the SPEC §5 experiment), embedded so `graspmap sweep` needs no file.
@@ -64,6 +67,13 @@ pub struct SweepSpec {
     /// Hold test after closing.
     #[serde(default = "yes")]
     pub hold_test: bool,
+    /// Fixed parameter overrides for every trial (name → value; names as in `Params`).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, Value>,
+    /// Parameters to sweep (name → values): their cross product with hands × scenes ×
+    /// conditions defines the trials; ids and reports name the values.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub param_grid: BTreeMap<String, Vec<Value>>,
 }
 fn six() -> usize {
     6
@@ -72,44 +82,7 @@ fn one() -> u32 {
     1
 }
 
-/// One planned trial of a sweep.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct PlannedTrial {
-    /// Position in the sweep's enumeration (the order of every output).
-    pub index: usize,
-    /// Stable id `hand/scene/condition/rN`.
-    pub id: String,
-    /// Hand.
-    pub hand: String,
-    /// Scene stem.
-    pub scene: String,
-    /// Condition label, e.g. `none`, `rho50mm_beta60deg`, `yaw10deg`, `random3`.
-    pub condition: String,
-    /// Condition class for the summary: `none`, `rho50mm`, `yaw10deg`, `random`.
-    pub class: String,
-    /// Object-pose error.
-    pub object_error: ObjectError,
-    /// Repeat number.
-    pub repeat: u32,
-    /// Trial seed.
-    pub seed: u64,
-}
-
-/// FNV-1a 64-bit: a stable hash for seeds and config fingerprints (std's hasher is not stable).
-pub fn fnv1a(parts: &[&[u8]]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for p in parts {
-        for &b in *p {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        h ^= 0xff;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-use crate::math::splitmix_unit as unit;
+use crate::math::{fnv1a, splitmix_unit as unit};
 
 impl SweepSpec {
     /// Parses and validates a spec; `path` names it in errors.
@@ -157,6 +130,7 @@ impl SweepSpec {
         if s.name.is_empty() || s.name.contains(['/', '\\']) {
             return bad("name", "must be a non-empty folder name".into());
         }
+        s.check_params(path)?;
         if s.trials().is_empty() {
             return bad(
                 "conditions",
@@ -165,6 +139,82 @@ impl SweepSpec {
             );
         }
         Ok(s)
+    }
+
+    /// Parameter names and values: known, of the right type, in range, alone and combined.
+    fn check_params(&self, path: &Path) -> Result<()> {
+        let base = Params::default();
+        for (k, v) in &self.params {
+            let mut p = base;
+            p.set(k, v)
+                .and_then(|_| p.validate())
+                .map_err(|e| Error::invalid(path, format!("params.{k}"), e))?;
+        }
+        let fixed = base
+            .with(&self.params)
+            .map_err(|e| Error::invalid(path, "params", e))?;
+        for (k, vs) in &self.param_grid {
+            if vs.is_empty() {
+                return Err(Error::invalid(
+                    path,
+                    format!("param_grid.{k}"),
+                    "needs at least one value",
+                ));
+            }
+            if self.params.contains_key(k) {
+                return Err(Error::invalid(
+                    path,
+                    format!("param_grid.{k}"),
+                    "also set in params: set it in one place",
+                ));
+            }
+            for (i, v) in vs.iter().enumerate() {
+                let mut p = fixed;
+                p.set(k, v)
+                    .and_then(|_| p.validate())
+                    .map_err(|e| Error::invalid(path, format!("param_grid.{k}[{i}]"), e))?;
+            }
+            let mut labels: Vec<String> = vs.iter().map(|v| v.to_string()).collect();
+            labels.sort();
+            labels.dedup();
+            if labels.len() != vs.len() {
+                return Err(Error::invalid(
+                    path,
+                    format!("param_grid.{k}"),
+                    "a value is listed twice",
+                ));
+            }
+        }
+        for point in self.grid_points() {
+            fixed
+                .with(&point)
+                .map_err(|e| Error::invalid(path, "param_grid", e))?;
+        }
+        Ok(())
+    }
+
+    /// The cross product of `param_grid` (name order; the last name varies fastest); one empty
+    /// point without a grid.
+    pub fn grid_points(&self) -> Vec<BTreeMap<String, Value>> {
+        let mut points = vec![BTreeMap::new()];
+        for (k, vs) in &self.param_grid {
+            points = points
+                .into_iter()
+                .flat_map(|p| {
+                    vs.iter().map(move |v| {
+                        let mut q = p.clone();
+                        q.insert(k.clone(), v.clone());
+                        q
+                    })
+                })
+                .collect();
+        }
+        points
+    }
+
+    /// The parameters of a trial of this sweep: defaults, then `params`, then its grid values.
+    pub fn params_for(&self, t: &TrialSpec) -> std::result::Result<Params, String> {
+        Params::default().with(&self.params)?.with(&t.params)
     }
 
     /// Loads a spec file.
@@ -178,8 +228,10 @@ impl SweepSpec {
             .expect("the embedded default sweep is valid")
     }
 
-    /// Expands the spec into trials, in a fixed order: hand, scene, condition, repeat.
-    pub fn trials(&self) -> Vec<PlannedTrial> {
+    /// Expands the spec into trials, in a fixed order: hand, scene, condition, grid point,
+    /// repeat.
+    pub fn trials(&self) -> Vec<TrialSpec> {
+        let points = self.grid_points();
         let mut conds: Vec<(String, String, ObjectError)> = Vec::new();
         if self.include_no_error {
             conds.push(("none".into(), "none".into(), ObjectError::NONE));
@@ -236,20 +288,26 @@ impl SweepSpec {
                     ));
                 }
                 for (label, class, err) in &all {
-                    for r in 0..self.repeats {
-                        let id = format!("{h}/{s}/{label}/r{r}");
-                        let seed = fnv1a(&[&self.seed.to_le_bytes(), id.as_bytes()]);
-                        out.push(PlannedTrial {
-                            index: out.len(),
-                            id,
-                            hand: h.clone(),
-                            scene: s.clone(),
-                            condition: label.clone(),
-                            class: class.clone(),
-                            object_error: *err,
-                            repeat: r,
-                            seed,
-                        });
+                    for point in &points {
+                        let params: String =
+                            point.iter().map(|(k, v)| format!("/{k}={v}")).collect();
+                        for r in 0..self.repeats {
+                            let id = format!("{h}/{s}/{label}{params}/r{r}");
+                            let seed = fnv1a(&[&self.seed.to_le_bytes(), id.as_bytes()]);
+                            out.push(TrialSpec {
+                                index: out.len(),
+                                id,
+                                hand: h.clone(),
+                                scene: s.clone(),
+                                condition: label.clone(),
+                                class: class.clone(),
+                                object_error: *err,
+                                repeat: r,
+                                seed,
+                                hold_test: self.hold_test,
+                                params: point.clone(),
+                            });
+                        }
                     }
                 }
             }

@@ -139,7 +139,7 @@ pub fn build(
     let rendered: Vec<(u8, [f32; 4], Vec<f32>)> = items
         .par_iter()
         .map(|&(g, i)| {
-            let sd = crate::sweep::spec::fnv1a(&[
+            let sd = crate::math::fnv1a(&[
                 &seed.to_le_bytes(),
                 &[postures[g].0.id()],
                 &(i as u64).to_le_bytes(),
@@ -248,7 +248,7 @@ pub fn evaluate(
                 noise: 0.03,
                 blur: i % 2 == 1,
             };
-            let sd = crate::sweep::spec::fnv1a(&[
+            let sd = crate::math::fnv1a(&[
                 b"heldout",
                 &seed.to_le_bytes(),
                 &[postures[g].0.id()],

@@ -1,0 +1,287 @@
+//! Commands that run trials: `close`, `demo`, `run`, `sweep`, `merge`.
+
+use super::models::{files_in, hand_dirs, validate_all};
+use crate::error::{to_json_pretty, Error, Result};
+use crate::execute::{ObjectError, TrialSpec};
+use crate::math::Pose;
+use crate::model::hand::resolve_hand_dir;
+use crate::model::models::HUMAN;
+use crate::model::{HandModel, Models, ObjectModel};
+use crate::sim::demo::{run_close, CloseResult, Placement};
+use crate::sim::SimParams;
+use crate::trial::{Params, Status, TrialOutcome};
+use std::path::{Path, PathBuf};
+
+/// Loads the table for a close demo: explicit, else `table.urdf` beside the object.
+fn table_for(object: &Path, table: Option<&PathBuf>) -> Result<Vec<(ObjectModel, Pose)>> {
+    let p = match table {
+        Some(p) => Some(p.clone()),
+        None => {
+            let t = object.parent().unwrap_or(Path::new(".")).join("table.urdf");
+            t.is_file().then_some(t)
+        }
+    };
+    Ok(match p {
+        Some(p) => vec![(ObjectModel::load(&p)?, Pose::IDENTITY)],
+        None => vec![],
+    })
+}
+
+/// `close`: exit 1 if nothing touched or hand links touched each other.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn close(
+    hands_dir: &Path,
+    hand: &str,
+    preshape: &str,
+    object: &Path,
+    table: Option<&Path>,
+    placement: Placement,
+    gap_mm: f32,
+    json: bool,
+) -> Result<i32> {
+    let hand = HandModel::load(&resolve_hand_dir(hands_dir, hand)?)?;
+    let obj = ObjectModel::load(object)?;
+    let fixtures = table_for(object, table.map(Path::to_path_buf).as_ref())?;
+    if !gap_mm.is_finite() || gap_mm.abs() > 1000.0 {
+        return Err(Error::Usage(format!(
+            "--gap-mm must be a finite number within ±1000 mm, got {gap_mm}"
+        )));
+    }
+    let r = run_close(
+        &hand,
+        preshape,
+        &obj,
+        &fixtures,
+        placement,
+        gap_mm / 1e3,
+        &SimParams::default(),
+    )?;
+    if json {
+        println!("{}", to_json_pretty(&r, "the close result")?);
+    } else {
+        print!("{r}");
+    }
+    Ok(close_failed(&r) as i32)
+}
+
+fn close_failed(r: &CloseResult) -> bool {
+    r.contacts.is_empty() || r.max_self_contacts > 0
+}
+
+/// `demo`: validate everything, a close demo per hand, the perfect-data table.
+pub(super) fn demo(hands_dir: &Path, objects_dir: &Path, scenes_dir: &Path) -> Result<i32> {
+    let (n_files, mut failed) = validate_all(hands_dir, objects_dir, scenes_dir)?;
+    let cyl = objects_dir.join("large_cylinder.urdf");
+    for (h, p) in [
+        ("barrett", "wrap"),
+        ("karlsruhe", "power"),
+        ("human", "large_diameter"),
+    ] {
+        let dir = hands_dir.join(h);
+        if !dir.is_dir() || !cyl.is_file() {
+            continue;
+        }
+        let hand = HandModel::load(&dir)?;
+        let obj = ObjectModel::load(&cyl)?;
+        let r = run_close(
+            &hand,
+            p,
+            &obj,
+            &table_for(&cyl, None)?,
+            Placement::Side,
+            0.002,
+            &SimParams::default(),
+        )?;
+        print!("{r}");
+        failed += close_failed(&r) as usize;
+    }
+    failed += perfect_data_table(hands_dir, scenes_dir)?;
+    println!("demo: {n_files} files validated, {failed} failures");
+    Ok((failed > 0) as i32)
+}
+
+/// Every robot hand × shipped scene under perfect data, with the VF errors against the human
+/// reference, as a table. Returns the number of failures.
+fn perfect_data_table(hands_dir: &Path, scenes_dir: &Path) -> Result<usize> {
+    let hands: Vec<String> = hand_dirs(hands_dir)
+        .iter()
+        .filter(|d| !d.ends_with(HUMAN))
+        .filter_map(|d| d.file_name().map(|f| f.to_string_lossy().into_owned()))
+        .collect();
+    let mut models = Models::with_human(hands_dir, &hands)?;
+    for p in files_in(scenes_dir, "json") {
+        models.add_scene(&p)?;
+    }
+    let outcomes = crate::sweep::perfect_data(&models, &Params::default())?;
+    println!("\nperfect data: every hand x scene, VF errors against the human reference");
+    println!(
+        "{:<10} {:<15} {:<15} {:<5} {:<13} {:>3} {:<38} {:>5} {:>8} {:>8} {:>7}",
+        "hand",
+        "scene",
+        "preshape",
+        "appr",
+        "first touch",
+        "rp",
+        "fingers in contact",
+        "hold",
+        "pos mm",
+        "ori deg",
+        "VF r/h"
+    );
+    let mut failed = 0;
+    for o in &outcomes {
+        failed += print_perfect_row(o) as usize;
+    }
+    Ok(failed)
+}
+
+/// One row of the perfect-data table; `true` when the trial counts as a failure.
+fn print_perfect_row(o: &TrialOutcome) -> bool {
+    let (Some(t), Some(e)) = (
+        &o.trial,
+        o.trial.as_ref().and_then(|t| t.execution.as_ref()),
+    ) else {
+        let why = match &o.status {
+            Status::Failed { reason, .. } => reason.clone(),
+            Status::Ok => "no robot trial".into(),
+        };
+        println!("{:<10} {:<15} error: {why}", o.spec.hand, o.spec.scene);
+        return true;
+    };
+    let cmp = o.comparison.as_ref();
+    let fmt = |v: Option<f64>| v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "-".into());
+    println!(
+        "{:<10} {:<15} {:<15} {:<5} {:<13} {:>3} {:<38} {:>5} {:>8} {:>8} {:>7}",
+        o.spec.hand,
+        o.spec.scene,
+        e.preshape,
+        format!("{:?}", e.approach).to_lowercase(),
+        e.first_touch
+            .as_ref()
+            .map(|f| f.link.as_str())
+            .unwrap_or("-"),
+        e.replans.len(),
+        t.fingers_in_contact().join(","),
+        t.hold
+            .as_ref()
+            .map(|h| if h.held { "yes" } else { "no" })
+            .unwrap_or("-"),
+        fmt(cmp.and_then(|c| c.position_error_mm)),
+        fmt(cmp.and_then(|c| c.orientation_error_deg)),
+        cmp.map(|c| format!("{}/{}", c.robot_vfs, c.human_vfs))
+            .unwrap_or_default()
+    );
+    t.flags.blow_up || t.flags.self_contact || t.fingers_in_contact().len() < 2
+}
+
+/// Arguments of `run`.
+pub(super) struct RunArgs<'a> {
+    pub scene: &'a Path,
+    pub hand: &'a str,
+    pub object_error: &'a str,
+    pub seed: u64,
+    pub hold: bool,
+    pub out: Option<&'a Path>,
+    pub json: bool,
+}
+
+/// `run`: one trial through the trial door (`--hand human`: the human reference itself).
+pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
+    let err = ObjectError::parse(a.object_error).map_err(Error::Usage)?;
+    let hand_dir = resolve_hand_dir(hands_dir, a.hand)?;
+    let hand = HandModel::load(&hand_dir)?.name;
+    let hands: Vec<(String, PathBuf)> = if hand == HUMAN {
+        vec![]
+    } else {
+        vec![(hand.clone(), hand_dir)]
+    };
+    let mut models = Models::from_dirs(&hands, &hands_dir.join(HUMAN))?;
+    let scene = models.add_scene(a.scene)?;
+    let spec = TrialSpec::single(&hand, &scene, err, a.seed, a.hold);
+    let o = crate::trial::run(&models, &spec, &Params::default())?;
+    let Some(trial) = &o.trial else {
+        let why = match &o.status {
+            Status::Failed { reason, .. } => reason.clone(),
+            Status::Ok => "no trial".into(),
+        };
+        return Err(Error::Sim(format!("trial {}: {why}", spec.id)));
+    };
+    if let Some(dir) = a.out {
+        std::fs::create_dir_all(dir).map_err(|e| crate::error::io_err(dir, e))?;
+        let write =
+            |name: &str, v: String| crate::error::write_atomic(&dir.join(name), v.as_bytes());
+        write("trial.json", to_json_pretty(trial, "trial.json")?)?;
+        if let (Some(e), Ok(h)) = (&trial.execution, models.hand(&hand)) {
+            let plan = crate::execute::plan::plan_of(h, e);
+            write("plan.json", to_json_pretty(&plan, "plan.json")?)?;
+        }
+    }
+    if a.json {
+        println!("{}", to_json_pretty(trial, "the trial")?);
+    } else {
+        print!("{}", o.describe());
+    }
+    Ok((trial.flags.blow_up || trial.flags.self_contact) as i32)
+}
+
+/// Arguments of `sweep` besides the spec.
+pub(super) struct SweepArgs<'a> {
+    pub threads: usize,
+    pub out: Option<PathBuf>,
+    pub shard: Option<&'a str>,
+    pub resume: bool,
+    pub logs: bool,
+    pub scenes_dir: &'a Path,
+}
+
+/// `sweep [SPEC]`: exit 1 if a trial failed.
+pub(super) fn sweep(hands_dir: &Path, spec: Option<&Path>, a: &SweepArgs) -> Result<i32> {
+    let spec = match spec {
+        Some(p) => crate::sweep::SweepSpec::load(p)?,
+        None => crate::sweep::SweepSpec::default_spec(),
+    };
+    let shard = a
+        .shard
+        .map(crate::sweep::Shard::parse)
+        .transpose()
+        .map_err(Error::Usage)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&spec.name));
+    let cfg = crate::sweep::SweepConfig {
+        spec,
+        hands_dir: hands_dir.to_path_buf(),
+        scenes_dir: a.scenes_dir.to_path_buf(),
+        out: out.clone(),
+        threads: a.threads,
+        shard,
+        resume: a.resume,
+        logs: a.logs,
+        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    };
+    let t0 = std::time::Instant::now();
+    let o = crate::sweep::run_sweep(&cfg)?;
+    println!(
+        "sweep '{}': {} trials in this run ({} run now, {} kept from before), {} failed, {:.1} s wall; results in {}",
+        cfg.spec.name,
+        o.planned,
+        o.ran,
+        o.skipped,
+        o.failed,
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok((o.failed > 0) as i32)
+}
+
+/// `merge SHARD... --out DIR`.
+pub(super) fn merge(shards: &[PathBuf], out: &Path) -> Result<i32> {
+    let n = crate::sweep::merge(shards, out)?;
+    println!(
+        "merged {n} trials from {} shards into {}",
+        shards.len(),
+        out.display()
+    );
+    Ok(0)
+}

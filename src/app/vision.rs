@@ -1,0 +1,261 @@
+//! The vision commands: `vision build-db|render|eval`, `classify`, `pipeline`.
+
+use crate::cli::VisionCmd;
+use crate::error::{Error, Result};
+use crate::model::hand::resolve_hand_dir;
+use crate::model::models::HUMAN;
+use crate::model::{HandModel, Models, Scene};
+use std::path::Path;
+
+fn load_scenes(d: &Path) -> Result<Vec<Scene>> {
+    super::models::files_in(d, "json")
+        .iter()
+        .map(|p| Scene::load(p))
+        .collect()
+}
+
+fn print_classification(
+    d: &crate::vision::db::Database,
+    c: &crate::vision::dataset::Classification,
+) {
+    let g = crate::GraspType::try_from(c.grasp)
+        .map(|g| g.to_string())
+        .unwrap_or_default();
+    let q = crate::math::Quat::from_xyzw(
+        c.orientation[0],
+        c.orientation[1],
+        c.orientation[2],
+        c.orientation[3],
+    );
+    let rpy = crate::math::rpy_of(q);
+    println!("grasp {g} (confidence {:.0} %), camera-to-hand orientation q = [{:.3}, {:.3}, {:.3}, {:.3}] (rpy [{:.1}, {:.1}, {:.1}] deg)", c.confidence * 100.0, c.orientation[0], c.orientation[1], c.orientation[2], c.orientation[3], rpy[0].to_degrees(), rpy[1].to_degrees(), rpy[2].to_degrees());
+    for n in &c.neighbours {
+        println!(
+            "  neighbour {:>6}: grasp {:>2}, distance {:.4}",
+            n.index, d.classes[n.index], n.distance
+        );
+    }
+}
+
+/// `vision ACTION`.
+pub(super) fn vision(hands_dir: &Path, action: &VisionCmd) -> Result<i32> {
+    let human = HandModel::load(&hands_dir.join(HUMAN))?;
+    match action {
+        VisionCmd::BuildDb {
+            per_grasp,
+            size,
+            cell,
+            bins,
+            seed,
+            out,
+            scenes_dir,
+        } => build_db(
+            &human, *per_grasp, *size, *cell, *bins, *seed, out, scenes_dir,
+        ),
+        VisionCmd::Render {
+            grasp,
+            n,
+            size,
+            seed,
+            out,
+            scenes_dir,
+        } => render(&human, grasp, *n, *size, *seed, out, scenes_dir),
+        VisionCmd::Eval {
+            db,
+            per_grasp,
+            k,
+            ann,
+            scenes_dir,
+        } => eval(&human, db, *per_grasp, *k, *ann, scenes_dir),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn build_db(
+    human: &HandModel,
+    per_grasp: usize,
+    size: usize,
+    cell: usize,
+    bins: usize,
+    seed: u64,
+    out: &Path,
+    scenes_dir: &Path,
+) -> Result<i32> {
+    if size < cell || cell == 0 || bins == 0 || per_grasp == 0 {
+        return Err(Error::Usage(
+            "need per-grasp >= 1, cell >= 1, bins >= 1 and size >= cell".into(),
+        ));
+    }
+    let postures = crate::vision::dataset::postures(human, &load_scenes(scenes_dir)?)?;
+    let hogp = crate::vision::hog::HogParams {
+        cell: cell,
+        bins: bins,
+        signed: false,
+    };
+    let t0 = std::time::Instant::now();
+    let db = crate::vision::dataset::build(human, &postures, per_grasp, size, &hogp, seed);
+    let dt = t0.elapsed().as_secs_f64();
+    if let Some(p) = out.parent() {
+        std::fs::create_dir_all(p).map_err(|e| Error::Io {
+            path: p.to_path_buf(),
+            err: e,
+        })?;
+    }
+    crate::error::write_atomic(out, &db.to_bytes())?;
+    println!("vision db: {} samples ({} per grasp, {}x{} px, {} features) in {:.1} s = {:.0} images/s -> {}", db.classes.len(), per_grasp, size, size, db.dim, dt, db.classes.len() as f64 / dt, out.display());
+    Ok(0)
+}
+
+fn render(
+    human: &HandModel,
+    grasp: &str,
+    n: usize,
+    size: usize,
+    seed: u64,
+    out: &Path,
+    scenes_dir: &Path,
+) -> Result<i32> {
+    let g = crate::GraspType::parse(grasp).ok_or_else(|| {
+        Error::Usage(format!(
+            "unknown grasp '{grasp}' (known: 1, 2, 4, 9, 10, 12 or their names)"
+        ))
+    })?;
+    let postures = crate::vision::dataset::postures(human, &load_scenes(scenes_dir)?)?;
+    let posture = &postures
+        .iter()
+        .find(|(x, _)| *x == g)
+        .expect("every grasp has a posture")
+        .1;
+    let var = crate::vision::dataset::Variation {
+        posture_rad: 0.05,
+        scale: (0.9, 1.1),
+        noise: 0.0,
+        blur: false,
+    };
+    std::fs::create_dir_all(out).map_err(|e| Error::Io {
+        path: out.to_path_buf(),
+        err: e,
+    })?;
+    let imgs: Vec<_> = (0..n)
+        .map(|i| {
+            crate::vision::dataset::sample(human, posture, size, &var, seed.wrapping_add(i as u64))
+                .0
+        })
+        .collect();
+    for (i, img) in imgs.iter().enumerate() {
+        crate::vision::io::write_sheet(
+            &out.join(format!("grasp{}_{i:03}.png", g.id())),
+            std::slice::from_ref(img),
+            1,
+        )?;
+    }
+    crate::vision::io::write_sheet(&out.join("sheet.png"), &imgs, 4)?;
+    println!(
+        "wrote {} renders of grasp {g} and sheet.png to {}",
+        imgs.len(),
+        out.display()
+    );
+    Ok(0)
+}
+
+fn eval(
+    human: &HandModel,
+    db: &Path,
+    per_grasp: usize,
+    k: usize,
+    ann: bool,
+    scenes_dir: &Path,
+) -> Result<i32> {
+    let d = crate::vision::db::Database::load(db)?;
+    let postures = crate::vision::dataset::postures(human, &load_scenes(scenes_dir)?)?;
+    let lsh = ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
+    let e = crate::vision::dataset::evaluate(&d, lsh.as_ref(), human, &postures, per_grasp, k, 99);
+    println!("vision eval: {} held-out renders, accuracy {:.1} % (chance 16.7 %), orientation error median {:.1} deg, p90 {:.1} deg ({} search, k = {k})", e.samples, e.accuracy * 100.0, e.median_orientation_error_deg, e.p90_orientation_error_deg, if ann { "LSH" } else { "exact" });
+    println!("confusion (rows true, columns predicted; grasps 1 2 4 9 10 12):");
+    for r in &e.confusion {
+        println!(
+            "  {}",
+            r.iter().map(|v| format!("{v:>4}")).collect::<String>()
+        );
+    }
+    let out = db.with_file_name("eval.json");
+    crate::error::write_atomic(
+        &out,
+        crate::error::to_json_pretty(&e, "eval.json")?.as_bytes(),
+    )?;
+    crate::error::write_atomic(
+        &db.with_file_name("confusion.svg"),
+        crate::vision::dataset::confusion_svg(&e).as_bytes(),
+    )?;
+    println!("wrote {} and confusion.svg", out.display());
+    Ok(0)
+}
+
+fn classify_image(
+    image: &Path,
+    db: &Path,
+    k: usize,
+    ann: bool,
+) -> Result<(
+    crate::vision::db::Database,
+    crate::vision::dataset::Classification,
+)> {
+    let d = crate::vision::db::Database::load(db)?;
+    let img = crate::vision::io::load_gray(image, d.width)?;
+    let lsh = ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
+    let c = crate::vision::dataset::classify(
+        &d,
+        lsh.as_ref(),
+        &crate::vision::hog::hog(&img, &d.hog),
+        k,
+    )
+    .ok_or_else(|| Error::Usage("classification failed (empty database?)".into()))?;
+    Ok((d, c))
+}
+
+/// `classify IMAGE`.
+pub(super) fn classify(image: &Path, db: &Path, k: usize, ann: bool) -> Result<i32> {
+    let (d, c) = classify_image(image, db, k, ann)?;
+    print_classification(&d, &c);
+    Ok(0)
+}
+
+/// `pipeline`: image → grasp + orientation → the mapped robot trial → VF score against the
+/// human reference of the scene as given.
+pub(super) fn pipeline(
+    hands_dir: &Path,
+    image: &Path,
+    scene: &Path,
+    hand: &str,
+    db: &Path,
+    k: usize,
+) -> Result<i32> {
+    let (d, c) = classify_image(image, db, k, false)?;
+    print_classification(&d, &c);
+    let hand_dir = resolve_hand_dir(hands_dir, hand)?;
+    let name = HandModel::load(&hand_dir)?.name;
+    let mut models = Models::from_dirs(&[(name.clone(), hand_dir)], &hands_dir.join(HUMAN))?;
+    let truth_scene = models.add_scene(scene)?;
+    // The truth: the human reference of the scene as given.
+    let params = crate::trial::Params::default();
+    let truth = crate::trial::reference(&models, &truth_scene, &params)?;
+    // The robot executes what was recognised, scored against that truth.
+    let recognised = crate::vision::pipeline::recognised_scene(models.scene(&truth_scene)?, &c)?;
+    let grasp = recognised.grasp;
+    models.insert_scene(recognised);
+    let spec = crate::execute::TrialSpec::single(
+        &name,
+        &truth_scene,
+        crate::execute::ObjectError::NONE,
+        0,
+        true,
+    );
+    let r = Ok(std::sync::Arc::new(truth));
+    let o = crate::trial::run_against(&models, &spec, &params, &r)?;
+    if o.trial.is_none() {
+        return Err(Error::Sim(format!("{}", o.describe().trim_end())));
+    }
+    println!("robot {name} executed the recognised grasp {grasp}:");
+    print!("{}", o.describe());
+    Ok(0)
+}

@@ -1,0 +1,182 @@
+//! One finished trial as a flat, plain-data record: what `trials.csv`, `summary.json` and
+//! the report are made from. Written per trial (atomically) so a killed sweep loses nothing
+//! finished and `--resume` knows what is done.
+
+use super::{Stage, Status, TrialOutcome};
+use crate::execute::TrialSpec;
+use serde::{Deserialize, Serialize};
+
+/// A trial's outcome, flattened.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TrialRecord {
+    /// The trial (id, hand, scene, condition, error, seed, grid values).
+    pub plan: TrialSpec,
+    /// Fingerprint of the configuration that produced it (spec + input files + version).
+    pub config_hash: String,
+    /// Human grasp id.
+    pub grasp: u8,
+    /// `ok` or `failed`.
+    pub status: RecordStatus,
+    /// The stage that failed (absent when ok).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed_stage: Option<Stage>,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Preshape used.
+    pub preshape: String,
+    /// Volar strategy.
+    pub volar: bool,
+    /// `side` / `top`.
+    pub approach: String,
+    /// First-touch link ("" when none).
+    pub first_touch: String,
+    /// Replans.
+    pub replans: usize,
+    /// Replan bound hit.
+    pub bound_hit: bool,
+    /// Palm contact ended the approach.
+    pub palm_contact: bool,
+    /// Real fingers in contact at the end of closing.
+    pub fingers: Vec<String>,
+    /// Hold test result.
+    pub held: Option<bool>,
+    /// Object rise in the hold test, m.
+    pub object_rise_m: Option<f32>,
+    /// Robot VF count.
+    pub robot_vfs: usize,
+    /// Human VF count.
+    pub human_vfs: usize,
+    /// VF position error, mm (lower bound when counts differ).
+    pub position_error_mm: Option<f64>,
+    /// VF orientation error, deg.
+    pub orientation_error_deg: Option<f64>,
+    /// Human VFs without a robot partner.
+    pub unmatched_human: Vec<Vec<String>>,
+    /// Robot C_eff.
+    pub c_eff_robot: f64,
+    /// Flags raised (blow_up, object_fell, no_contact, self_contact).
+    pub flags: Vec<String>,
+    /// Simulated time, s.
+    pub sim_time_s: f32,
+    /// Physics steps.
+    pub steps: u64,
+}
+
+/// A record's status, as written in `trials.csv` and the records (`ok` / `failed`).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RecordStatus {
+    /// The trial ran and was scored.
+    Ok,
+    /// The trial could not be run or scored (see `error`).
+    Failed,
+}
+
+impl RecordStatus {
+    /// `true` for [`RecordStatus::Ok`].
+    pub fn is_ok(self) -> bool {
+        self == RecordStatus::Ok
+    }
+}
+
+impl std::fmt::Display for RecordStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RecordStatus::Ok => "ok",
+            RecordStatus::Failed => "failed",
+        })
+    }
+}
+
+impl TrialRecord {
+    /// The flat record of an outcome; `hash` is the configuration fingerprint.
+    pub fn of(o: &TrialOutcome, hash: &str) -> TrialRecord {
+        let mut r = match (&o.trial, &o.robot_vf, &o.comparison) {
+            (Some(t), Some(robot), Some(cmp)) => {
+                let e = t.execution.as_ref();
+                let f = &t.flags;
+                let mut flags = Vec::new();
+                for (on, n) in [
+                    (f.blow_up, "blow_up"),
+                    (f.object_fell, "object_fell"),
+                    (f.no_contact, "no_contact"),
+                    (f.self_contact, "self_contact"),
+                ] {
+                    if on {
+                        flags.push(n.to_string());
+                    }
+                }
+                TrialRecord {
+                    preshape: e.map(|e| e.preshape.clone()).unwrap_or_default(),
+                    volar: e.map(|e| e.volar).unwrap_or(false),
+                    approach: e
+                        .map(|e| format!("{:?}", e.approach).to_lowercase())
+                        .unwrap_or_default(),
+                    first_touch: e
+                        .and_then(|e| e.first_touch.as_ref())
+                        .map(|f| f.link.clone())
+                        .unwrap_or_default(),
+                    replans: e.map(|e| e.replans.len()).unwrap_or(0),
+                    bound_hit: f.replan_bound_hit,
+                    palm_contact: e.map(|e| e.palm_contact_on_approach).unwrap_or(false),
+                    fingers: t.fingers_in_contact(),
+                    held: t.hold.as_ref().map(|h| h.held),
+                    object_rise_m: t.hold.as_ref().map(|h| h.object_rise_m),
+                    robot_vfs: cmp.robot_vfs,
+                    human_vfs: cmp.human_vfs,
+                    position_error_mm: cmp.position_error_mm,
+                    orientation_error_deg: cmp.orientation_error_deg,
+                    unmatched_human: cmp.unmatched_human.clone(),
+                    c_eff_robot: robot.c_eff,
+                    flags,
+                    sim_time_s: t.sim_time_s,
+                    steps: t.steps,
+                    ..TrialRecord::empty(o, hash)
+                }
+            }
+            _ => TrialRecord::empty(o, hash),
+        };
+        if let Status::Failed { stage, reason } = &o.status {
+            r.status = RecordStatus::Failed;
+            r.failed_stage = Some(*stage);
+            r.error = Some(reason.clone());
+        }
+        r
+    }
+
+    /// A record with the outcome's identity and no results.
+    fn empty(o: &TrialOutcome, hash: &str) -> TrialRecord {
+        TrialRecord {
+            plan: o.spec.clone(),
+            config_hash: hash.to_string(),
+            grasp: o.grasp,
+            status: RecordStatus::Ok,
+            failed_stage: None,
+            error: None,
+            preshape: String::new(),
+            volar: false,
+            approach: String::new(),
+            first_touch: String::new(),
+            replans: 0,
+            bound_hit: false,
+            palm_contact: false,
+            fingers: vec![],
+            held: None,
+            object_rise_m: None,
+            robot_vfs: 0,
+            human_vfs: 0,
+            position_error_mm: None,
+            orientation_error_deg: None,
+            unmatched_human: vec![],
+            c_eff_robot: 0.0,
+            flags: vec![],
+            sim_time_s: 0.0,
+            steps: 0,
+        }
+    }
+
+    /// File name of this record / log (the id with `/` replaced).
+    pub fn file_stem(id: &str) -> String {
+        id.replace('/', "__")
+    }
+}
