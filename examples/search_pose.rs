@@ -65,13 +65,7 @@ fn main() {
                 for &z in &zsteps {
                     let e = hand.mapping.get_mut(&sc.grasp).unwrap();
                     e.grasp_centre_m = [base[0] + x, base[1] + y, base[2] + z];
-                    let spec = TrialSpec::single(
-                        &hand.name,
-                        &sc.name,
-                        Default::default(),
-                        0,
-                        true,
-                    );
+                    let spec = TrialSpec::single(&hand.name, &sc.name, Default::default(), 0, true);
                     let Ok(t) =
                         run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default())
                     else {

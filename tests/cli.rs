@@ -305,3 +305,67 @@ fn vision_build_render_classify_and_bad_images() {
         "{out}"
     );
 }
+
+#[test]
+fn sweep_file_with_a_param_grid_runs_end_to_end() {
+    let d = setup("cli_param_grid");
+    let spec = write(
+        &d,
+        "my_sweep.json",
+        r#"{"version": 1, "name": "speeds", "hands": ["barrett"], "scenes": ["small_diameter"],
+            "hold_test": false, "param_grid": {"speed_m_s": [0.1, 0.2]}}"#,
+    );
+    let out = d.join("out");
+    let (code, text, err) = graspmap(&[
+        "sweep",
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-logs",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("2 trials in this run"), "{text}");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("| speed_m_s=0.1 |") && md.contains("| speed_m_s=0.2 |"),
+        "{md}"
+    );
+    let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    assert!(
+        csv.contains("barrett/small_diameter/none/speed_m_s=0.2/r0"),
+        "{csv}"
+    );
+    // A bad value is refused before anything runs, naming the file and the field.
+    let bad = write(
+        &d,
+        "bad.json",
+        r#"{"version": 1, "name": "bad", "hands": ["barrett"], "scenes": ["pinch"], "param_grid": {"speed_m_s": [0]}}"#,
+    );
+    let (code, _, err) = graspmap(&[
+        "sweep",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("bad.json: param_grid.speed_m_s[0]: speed_m_s must be in (0, 5]"),
+        "{err}"
+    );
+}
+
+#[test]
+fn list_names_hands_preshapes_and_scenes() {
+    let (code, out, _) = graspmap(&["list"]);
+    assert_eq!(code, 0);
+    for want in [
+        "hand barrett",
+        "hand karlsruhe",
+        "hand human",
+        "wrap",
+        "scene pinch",
+        "grasp 9 Pinch",
+    ] {
+        assert!(out.contains(want), "{want}: {out}");
+    }
+}

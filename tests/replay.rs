@@ -314,3 +314,51 @@ fn what_if_replay_records_the_change_and_export_works() {
         "{text}"
     );
 }
+
+#[test]
+fn replay_never_writes_to_its_inputs() {
+    // Used to truncate every file of the hand folder (copied onto itself) and to let --out name
+    // the log being replayed.
+    let logs = small_sweep_logs("replay_inputs_read_only");
+    let l = &logs[0];
+    let d = l.parent().unwrap();
+    let hand = copy_hand("karlsruhe", &d.join("myhands"));
+    let before: Vec<(PathBuf, Vec<u8>)> = std::fs::read_dir(&hand)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let b = std::fs::read(&p).unwrap();
+            (p, b)
+        })
+        .collect();
+    let (code, text, err) = graspmap_in(
+        d,
+        &[
+            "replay",
+            l.to_str().unwrap(),
+            "--hand",
+            hand.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("hand="), "{text}");
+    for (p, b) in &before {
+        assert_eq!(&std::fs::read(p).unwrap(), b, "{} changed", p.display());
+    }
+    let log_before = std::fs::read(l).unwrap();
+    let same_file = d.join(".").join(l.file_name().unwrap());
+    let (code, _, err) = graspmap_in(
+        d,
+        &[
+            "replay",
+            l.to_str().unwrap(),
+            "--param",
+            "hand_friction=0.5",
+            "--out",
+            same_file.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is the log being replayed"), "{err}");
+    assert_eq!(std::fs::read(l).unwrap(), log_before);
+}

@@ -15,6 +15,8 @@ mod execute;
 mod replay;
 // Sweeps, MCAP logs, resume, shards.
 mod sweep;
+// The one trial door, parameter sweeps, committed results regenerate byte-identically.
+mod trial;
 // Vision building blocks: HOG, kNN, LSH, vote, rotation averaging, database file.
 mod vision;
 // Virtual-finger evaluation (SPEC §4) against hand-computed values.

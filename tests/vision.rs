@@ -165,13 +165,13 @@ fn human_and_postures() -> (
     graspmap::model::HandModel,
     Vec<(graspmap::GraspType, Vec<f32>)>,
 ) {
-    let human = graspmap::model::HandModel::load(&super::util::hand_dir("human")).unwrap();
-    let scenes: Vec<graspmap::model::Scene> = std::fs::read_dir(super::util::repo().join("scenes"))
-        .unwrap()
-        .map(|e| graspmap::model::Scene::load(&e.unwrap().path()).unwrap())
-        .collect();
-    let p = graspmap::vision::dataset::postures(&human, &scenes).unwrap();
-    (human, p)
+    let mut models =
+        graspmap::model::Models::with_human(&super::util::repo().join("hands"), &[]).unwrap();
+    for e in std::fs::read_dir(super::util::repo().join("scenes")).unwrap() {
+        models.add_scene(&e.unwrap().path()).unwrap();
+    }
+    let p = graspmap::vision::dataset::postures(&models).unwrap();
+    (models.human, p)
 }
 
 #[test]

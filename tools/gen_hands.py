@@ -4,7 +4,7 @@
 The URDFs are the models; this script only keeps them consistent (inertia tensors computed
 from the collision primitives at the documented masses, every number in one place with its
 source). Standard URDF only: box, cylinder, sphere, <mimic>. Run: python3 tools/gen_hands.py
-Sources: shared/reference/hands.md (sections cited inline as [hands.md §x]).
+Sources: docs/hand-sources.md (sections cited inline as [hands.md §x]).
 """
 import math, os
 

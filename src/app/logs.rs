@@ -8,7 +8,7 @@ fn check_trial_id(log: &crate::replay::TrialLog, want: Option<&str>) -> Result<(
     let plan: serde_json::Value =
         serde_json::from_str(&log.metadata["trial_plan"]).unwrap_or_default();
     let id = plan["id"].as_str().unwrap_or_default();
-    if id == want || plan["index"].to_string() == want {
+    if id == want || plan["index"].as_u64().map(|i| i.to_string()).as_deref() == Some(want) {
         Ok(())
     } else {
         Err(Error::Usage(format!(

@@ -4,14 +4,16 @@ use crate::cli::VisionCmd;
 use crate::error::{Error, Result};
 use crate::model::hand::resolve_hand_dir;
 use crate::model::models::HUMAN;
-use crate::model::{HandModel, Models, Scene};
+use crate::model::{HandModel, Models};
 use std::path::Path;
 
-fn load_scenes(d: &Path) -> Result<Vec<Scene>> {
-    super::models::files_in(d, "json")
-        .iter()
-        .map(|p| Scene::load(p))
-        .collect()
+/// The human hand and every scene of `scenes_dir` (the reference postures come from them).
+fn human_and_scenes(hands_dir: &Path, scenes_dir: &Path) -> Result<Models> {
+    let mut m = Models::with_human(hands_dir, &[])?;
+    for p in super::models::files_in(scenes_dir, "json") {
+        m.add_scene(&p)?;
+    }
+    Ok(m)
 }
 
 fn print_classification(
@@ -39,7 +41,6 @@ fn print_classification(
 
 /// `vision ACTION`.
 pub(super) fn vision(hands_dir: &Path, action: &VisionCmd) -> Result<i32> {
-    let human = HandModel::load(&hands_dir.join(HUMAN))?;
     match action {
         VisionCmd::BuildDb {
             per_grasp,
@@ -50,7 +51,7 @@ pub(super) fn vision(hands_dir: &Path, action: &VisionCmd) -> Result<i32> {
             out,
             scenes_dir,
         } => build_db(
-            &human, *per_grasp, *size, *cell, *bins, *seed, out, scenes_dir,
+            hands_dir, *per_grasp, *size, *cell, *bins, *seed, out, scenes_dir,
         ),
         VisionCmd::Render {
             grasp,
@@ -59,20 +60,20 @@ pub(super) fn vision(hands_dir: &Path, action: &VisionCmd) -> Result<i32> {
             seed,
             out,
             scenes_dir,
-        } => render(&human, grasp, *n, *size, *seed, out, scenes_dir),
+        } => render(hands_dir, grasp, *n, *size, *seed, out, scenes_dir),
         VisionCmd::Eval {
             db,
             per_grasp,
             k,
             ann,
             scenes_dir,
-        } => eval(&human, db, *per_grasp, *k, *ann, scenes_dir),
+        } => eval(hands_dir, db, *per_grasp, *k, *ann, scenes_dir),
     }
 }
 
 #[allow(clippy::too_many_arguments)]
 fn build_db(
-    human: &HandModel,
+    hands_dir: &Path,
     per_grasp: usize,
     size: usize,
     cell: usize,
@@ -86,10 +87,12 @@ fn build_db(
             "need per-grasp >= 1, cell >= 1, bins >= 1 and size >= cell".into(),
         ));
     }
-    let postures = crate::vision::dataset::postures(human, &load_scenes(scenes_dir)?)?;
+    let models = human_and_scenes(hands_dir, scenes_dir)?;
+    let postures = crate::vision::dataset::postures(&models)?;
+    let human = &models.human;
     let hogp = crate::vision::hog::HogParams {
-        cell: cell,
-        bins: bins,
+        cell,
+        bins,
         signed: false,
     };
     let t0 = std::time::Instant::now();
@@ -107,7 +110,7 @@ fn build_db(
 }
 
 fn render(
-    human: &HandModel,
+    hands_dir: &Path,
     grasp: &str,
     n: usize,
     size: usize,
@@ -120,7 +123,9 @@ fn render(
             "unknown grasp '{grasp}' (known: 1, 2, 4, 9, 10, 12 or their names)"
         ))
     })?;
-    let postures = crate::vision::dataset::postures(human, &load_scenes(scenes_dir)?)?;
+    let models = human_and_scenes(hands_dir, scenes_dir)?;
+    let postures = crate::vision::dataset::postures(&models)?;
+    let human = &models.human;
     let posture = &postures
         .iter()
         .find(|(x, _)| *x == g)
@@ -159,7 +164,7 @@ fn render(
 }
 
 fn eval(
-    human: &HandModel,
+    hands_dir: &Path,
     db: &Path,
     per_grasp: usize,
     k: usize,
@@ -167,7 +172,9 @@ fn eval(
     scenes_dir: &Path,
 ) -> Result<i32> {
     let d = crate::vision::db::Database::load(db)?;
-    let postures = crate::vision::dataset::postures(human, &load_scenes(scenes_dir)?)?;
+    let models = human_and_scenes(hands_dir, scenes_dir)?;
+    let postures = crate::vision::dataset::postures(&models)?;
+    let human = &models.human;
     let lsh = ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
     let e = crate::vision::dataset::evaluate(&d, lsh.as_ref(), human, &postures, per_grasp, k, 99);
     println!("vision eval: {} held-out renders, accuracy {:.1} % (chance 16.7 %), orientation error median {:.1} deg, p90 {:.1} deg ({} search, k = {k})", e.samples, e.accuracy * 100.0, e.median_orientation_error_deg, e.p90_orientation_error_deg, if ann { "LSH" } else { "exact" });
@@ -253,7 +260,7 @@ pub(super) fn pipeline(
     let r = Ok(std::sync::Arc::new(truth));
     let o = crate::trial::run_against(&models, &spec, &params, &r)?;
     if o.trial.is_none() {
-        return Err(Error::Sim(format!("{}", o.describe().trim_end())));
+        return Err(Error::Sim(o.describe().trim_end().to_string()));
     }
     println!("robot {name} executed the recognised grasp {grasp}:");
     print!("{}", o.describe());

@@ -1,5 +1,5 @@
 //! Physics parameters of a trial. Every field documents its default and why; the defaults
-//! come from the measurements in `shared/reference/rapier-notes.md` §5–§7.
+//! come from the measurements in `docs/rapier-notes.md` §5–§7.
 
 use serde::{Deserialize, Serialize};
 

@@ -8,7 +8,7 @@ use super::knn::{average_rotation, knn_exact, rotation_angle_deg, vote, weight, 
 use super::render::{render, View};
 use crate::error::{Error, Result};
 use crate::math::Quat;
-use crate::model::{HandModel, Scene};
+use crate::model::{HandModel, Models};
 use crate::GraspType;
 
 /// SplitMix64 in [0, 1).
@@ -27,19 +27,19 @@ pub fn random_rotation(s: &mut u64) -> Quat {
     Quat::from_xyzw(a * u2.sin(), a * u2.cos(), b * u3.sin(), b * u3.cos()).normalize()
 }
 
-/// The human reference posture (final joints) of each grasp, from the shipped scenes.
-pub fn postures(human: &HandModel, scenes: &[Scene]) -> Result<Vec<(GraspType, Vec<f32>)>> {
-    let sim = crate::sim::SimParams::default();
+/// The human reference posture (final joints) of each grasp: the human reference trial of the
+/// first scene (by name) of that grasp in `models`, with the default parameters.
+pub fn postures(models: &Models) -> Result<Vec<(GraspType, Vec<f32>)>> {
+    let params = crate::trial::Params::default();
     let mut out = Vec::new();
     for g in GraspType::ALL {
-        let sc = scenes
-            .iter()
+        let sc = models
+            .scenes
+            .values()
             .find(|s| s.grasp == g)
             .ok_or_else(|| Error::Usage(format!("no scene for grasp {g}")))?;
-        out.push((
-            g,
-            crate::execute::run_human_reference(human, sc, &sim)?.final_joints,
-        ));
+        let r = crate::trial::reference(models, &sc.name, &params)?;
+        out.push((g, r.trial.final_joints));
     }
     Ok(out)
 }
@@ -212,7 +212,7 @@ pub struct Evaluation {
     pub samples: usize,
     /// Fraction classified correctly.
     pub accuracy: f32,
-    /// confusion[true][predicted], grasps in `GraspType::ALL` order.
+    /// `confusion[true][predicted]`, grasps in `GraspType::ALL` order.
     pub confusion: Vec<Vec<usize>>,
     /// Median orientation error of correctly classified samples, deg.
     pub median_orientation_error_deg: f32,

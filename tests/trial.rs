@@ -1,0 +1,297 @@
+//! The one trial door (issue «One door into a trial»): every command's trial goes through
+//! `trial::run`/`run_against`; sweep specs set and sweep physics/controller parameters; the
+//! committed results are exactly what the code computes (so a change in behaviour must come
+//! with regenerated results). Before the door, a trial was assembled in five places and a sweep
+//! could not vary any parameter.
+use super::util::*;
+use graspmap::execute::{ObjectError, TrialSpec};
+use graspmap::model::Models;
+use graspmap::sweep::{run_sweep, SweepConfig, SweepSpec};
+use graspmap::trial::{Params, Status, TrialRecord};
+use std::path::{Path, PathBuf};
+
+fn cfg(spec: SweepSpec, out: PathBuf, logs: bool) -> SweepConfig {
+    SweepConfig {
+        spec,
+        hands_dir: repo().join("hands"),
+        scenes_dir: repo().join("scenes"),
+        out,
+        threads: 2,
+        shard: None,
+        resume: false,
+        logs,
+        progress: false,
+    }
+}
+
+fn grid_spec() -> SweepSpec {
+    let text = serde_json::json!({
+        "version": 1, "name": "grid", "hands": ["barrett"], "scenes": ["pinch", "large_diameter"],
+        "include_no_error": true, "hold_test": true,
+        "params": { "close_timeout_s": 2.5 },
+        "param_grid": { "hand_friction": [0.3, 0.8] }
+    })
+    .to_string();
+    SweepSpec::parse(&text, Path::new("grid.json")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn read_records(dir: &Path) -> Vec<TrialRecord> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.join("trials"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| serde_json::from_slice(&std::fs::read(f).unwrap()).unwrap())
+        .collect()
+}
+
+/// The physics part of a record (what the trial did), without its identity.
+fn physics(r: &TrialRecord) -> String {
+    let mut v = serde_json::to_value(r).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("plan");
+    o.remove("config_hash");
+    v.to_string()
+}
+
+#[test]
+fn param_grid_sweep_names_groups_and_changes_the_physics() {
+    let spec = grid_spec();
+    let trials = spec.trials();
+    let ids: Vec<&str> = trials.iter().map(|t| t.id.as_str()).collect();
+    assert_eq!(
+        ids,
+        [
+            "barrett/pinch/none/hand_friction=0.3/r0",
+            "barrett/pinch/none/hand_friction=0.8/r0",
+            "barrett/large_diameter/none/hand_friction=0.3/r0",
+            "barrett/large_diameter/none/hand_friction=0.8/r0",
+        ]
+    );
+    let p = spec.params_for(&trials[0]).unwrap();
+    assert_eq!((p.sim.hand_friction, p.sim.close_timeout_s), (0.3, 2.5));
+
+    let a = setup("grid_a");
+    let o = run_sweep(&cfg(spec.clone(), a.clone(), true)).unwrap();
+    assert_eq!((o.planned, o.failed), (4, 0));
+    let recs = read_records(&a);
+    assert_eq!(recs.len(), 4);
+    // Changing the parameter changes the physics, in both scenes.
+    for scene in ["pinch", "large_diameter"] {
+        let of: Vec<&TrialRecord> = recs.iter().filter(|r| r.plan.scene == scene).collect();
+        assert_eq!(of.len(), 2);
+        assert_ne!(
+            physics(of[0]),
+            physics(of[1]),
+            "{scene}: friction 0.3 and 0.8 gave the same trial"
+        );
+    }
+    // The logs record the parameters each trial ran with.
+    let log = graspmap::replay::read_log(
+        &a.join("logs")
+            .join("barrett__pinch__none__hand_friction=0.3__r0.mcap"),
+    )
+    .unwrap();
+    let sim: serde_json::Value = serde_json::from_str(&log.metadata["sim_params"]).unwrap();
+    assert_eq!(sim["hand_friction"].as_f64().unwrap() as f32, 0.3);
+    assert_eq!(sim["close_timeout_s"].as_f64().unwrap() as f32, 2.5);
+    // Reports group by the parameter value.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    let groups: Vec<String> = summary["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| format!("{}/{}", r["grasp"], r["params"].as_str().unwrap()))
+        .collect();
+    assert_eq!(
+        groups,
+        [
+            "1/hand_friction=0.3",
+            "1/hand_friction=0.8",
+            "9/hand_friction=0.3",
+            "9/hand_friction=0.8"
+        ]
+    );
+    let csv = std::fs::read_to_string(a.join("trials.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with(",steps,hand_friction"), "{header}");
+    assert!(
+        csv.lines().nth(1).unwrap().ends_with(",0.3"),
+        "{}",
+        csv.lines().nth(1).unwrap()
+    );
+    let md = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(
+        md.contains("| parameters |") && md.contains("| hand_friction=0.8 |"),
+        "{md}"
+    );
+    let svg = std::fs::read_to_string(a.join("errors.svg")).unwrap();
+    assert!(
+        svg.contains("barrett hand_friction=0.3"),
+        "legend names the series"
+    );
+    // The same values reproduce the same bytes.
+    let b = setup("grid_b");
+    run_sweep(&cfg(spec, b.clone(), true)).unwrap();
+    for f in ["trials.csv", "summary.json", "report.md", "errors.svg"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between two runs of the same grid"
+        );
+    }
+    let la = std::fs::read(
+        a.join("logs")
+            .join("barrett__large_diameter__none__hand_friction=0.8__r0.mcap"),
+    )
+    .unwrap();
+    let lb = std::fs::read(
+        b.join("logs")
+            .join("barrett__large_diameter__none__hand_friction=0.8__r0.mcap"),
+    )
+    .unwrap();
+    assert_eq!(la, lb, "logs of the same trial differ");
+}
+
+#[test]
+fn bad_parameters_in_a_spec_name_the_file_and_field() {
+    let cases = [
+        (r#""params": {"frictionn": 0.5}"#, "params.frictionn"),
+        (r#""params": {"dt": -1}"#, "params.dt"),
+        (r#""params": {"speed_m_s": "fast"}"#, "params.speed_m_s"),
+        (r#""param_grid": {"dt": [0.002, 0.5]}"#, "param_grid.dt[1]"),
+        (r#""param_grid": {"alpha0": []}"#, "param_grid.alpha0"),
+        (
+            r#""param_grid": {"lift_speed_m_s": [0]}"#,
+            "param_grid.lift_speed_m_s[0]",
+        ),
+        (
+            r#""params": {"dt": 0.002}, "param_grid": {"dt": [0.001]}"#,
+            "param_grid.dt",
+        ),
+    ];
+    for (extra, field) in cases {
+        let text = format!(
+            r#"{{"version": 1, "name": "x", "hands": ["barrett"], "scenes": ["pinch"], {extra}}}"#
+        );
+        let e = SweepSpec::parse(&text, Path::new("my_sweep.json"))
+            .err()
+            .unwrap_or_else(|| panic!("{extra} accepted"))
+            .to_string();
+        assert!(
+            e.starts_with("my_sweep.json: ") && e.contains(field),
+            "{extra}: {e}"
+        );
+    }
+}
+
+#[test]
+fn the_door_gives_what_the_sweep_records() {
+    let d = setup("door_vs_sweep");
+    let text = serde_json::json!({
+        "version": 1, "name": "one", "hands": ["karlsruhe"], "scenes": ["small_diameter"],
+        "include_no_error": false, "rho_m": [0.05], "directions": 1, "hold_test": false
+    })
+    .to_string();
+    let spec = SweepSpec::parse(&text, Path::new("one.json")).unwrap();
+    run_sweep(&cfg(spec.clone(), d.clone(), false)).unwrap();
+    let rec = &read_records(&d)[0];
+    let models = Models::load(
+        &repo().join("hands"),
+        &repo().join("scenes"),
+        &spec.hands,
+        &spec.scenes,
+    )
+    .unwrap();
+    let t = &spec.trials()[0];
+    let o = graspmap::trial::run(&models, t, &Params::default()).unwrap();
+    assert_eq!(o.status, Status::Ok);
+    assert_eq!(physics(&TrialRecord::of(&o, "x")), physics(rec));
+    // The outcome carries the comparison the record was made from.
+    let c = o.comparison.as_ref().unwrap();
+    assert_eq!(c.position_error_mm, rec.position_error_mm);
+    assert_eq!(o.robot_vf.as_ref().unwrap().c_eff, rec.c_eff_robot);
+}
+
+#[test]
+fn bad_parameters_and_unknown_models_are_errors_not_trials() {
+    let models = Models::load(
+        &repo().join("hands"),
+        &repo().join("scenes"),
+        &["barrett".to_string()],
+        &["pinch".to_string()],
+    )
+    .unwrap();
+    let mut p = Params::default();
+    assert!(p.set("hand_friction", &serde_json::json!(0.5)).is_ok());
+    let e = p.set("no_such", &serde_json::json!(1)).unwrap_err();
+    assert!(
+        e.contains("unknown parameter 'no_such'") && e.contains("hand_friction"),
+        "{e}"
+    );
+    p.controller.speed_m_s = 0.0;
+    let spec = TrialSpec::single("barrett", "pinch", ObjectError::NONE, 0, false);
+    let e = graspmap::trial::run(&models, &spec, &p)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("speed_m_s"), "{e}");
+    let spec = TrialSpec::single("shadow", "pinch", ObjectError::NONE, 0, false);
+    let e = graspmap::trial::run(&models, &spec, &Params::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("hand 'shadow' is not loaded"), "{e}");
+}
+
+#[test]
+fn default_results_regenerate_byte_identically() {
+    let d = setup("default_results");
+    let o = run_sweep(&cfg(SweepSpec::default_spec(), d.clone(), false)).unwrap();
+    assert_eq!(o.planned, 84);
+    for f in [
+        "trials.csv",
+        "summary.json",
+        "report.md",
+        "errors.svg",
+        "sweep.json",
+    ] {
+        let want = std::fs::read_to_string(repo().join("results/default").join(f)).unwrap();
+        let got = std::fs::read_to_string(d.join(f)).unwrap();
+        assert!(
+            want == got,
+            "results/default/{f} is not what the code computes: regenerate it with `cargo run --release -- sweep`"
+        );
+    }
+}
+
+#[test]
+fn vision_results_regenerate_byte_identically() {
+    let d = setup("vision_results");
+    let db = d.join("db.bin");
+    let bin = env!("CARGO_BIN_EXE_graspmap");
+    for args in [
+        vec!["vision", "build-db", "--per-grasp", "2000", "--out"],
+        vec!["vision", "eval", "--per-grasp", "50", "--db"],
+    ] {
+        let out = std::process::Command::new(bin)
+            .args(&args)
+            .arg(&db)
+            .current_dir(repo())
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for f in ["eval.json", "confusion.svg"] {
+        let want = std::fs::read(repo().join("results/vision").join(f)).unwrap();
+        assert!(
+            want == std::fs::read(d.join(f)).unwrap(),
+            "results/vision/{f} is not what the code computes: regenerate it (README, Vision)"
+        );
+    }
+}
