@@ -98,29 +98,7 @@ pub enum Command {
         json: bool,
     },
     /// Close a preshape with the hand held still beside/above an object; print the contacts.
-    Close {
-        /// Hand name (folder under --hands-dir) or path to a hand folder.
-        #[arg(long)]
-        hand: String,
-        /// Preshape name (see the hand's preshapes.json).
-        #[arg(long)]
-        preshape: String,
-        /// Object URDF.
-        #[arg(long)]
-        object: PathBuf,
-        /// Table URDF (default: table.urdf beside the object, if present).
-        #[arg(long)]
-        table: Option<PathBuf>,
-        /// Palm placement relative to the object.
-        #[arg(long, value_enum, default_value = "side")]
-        placement: PlacementArg,
-        /// Gap between the palm and the object's bounding box, mm.
-        #[arg(long, default_value_t = 2.0)]
-        gap_mm: f32,
-        /// Print JSON instead of text.
-        #[arg(long)]
-        json: bool,
-    },
+    Close(CloseArgs),
     /// A quick tour: validate every shipped hand, object and scene, run a close demo per hand,
     /// then every robot hand x scene under perfect data with VF errors against the human
     /// reference.
@@ -135,53 +113,10 @@ pub enum Command {
     /// Run one mapped grasp trial (SPEC §3): preshape, side/top approach, palm-tactile replanning
     /// loop, close, hold test; with `--hand human`, the human reference grasp. Prints what
     /// happened and the VF errors against the human reference.
-    Run {
-        /// Scene file.
-        #[arg(long)]
-        scene: PathBuf,
-        /// Hand name (folder under --hands-dir) or path.
-        #[arg(long)]
-        hand: String,
-        /// Object-pose error of the robot's belief: RHO@BETA, e.g. 5cm@60deg (default: none).
-        #[arg(long, default_value = "0")]
-        object_error: String,
-        /// Trial seed (recorded in the result).
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Skip the hold test.
-        #[arg(long)]
-        no_hold: bool,
-        /// Folder to write trial.json and plan.json into.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Print the trial as JSON instead of text.
-        #[arg(long)]
-        json: bool,
-    },
+    Run(RunArgs),
     /// Run a sweep (default: the embedded SPEC §5 experiment) on all cores; writes
     /// trials/, logs/ (MCAP), trials.csv, summary.json, report.md and errors.svg into --out.
-    Sweep {
-        /// Sweep spec (sweeps/README.md); default: the embedded sweeps/default.json.
-        spec: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
-        /// Output folder (default: `results/<spec name>`).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Run only shard K of N (1-based), e.g. --shard 2/8; join shards with `merge`.
-        #[arg(long)]
-        shard: Option<String>,
-        /// Keep trials already complete in --out (same configuration) and run the rest.
-        #[arg(long)]
-        resume: bool,
-        /// Do not write MCAP logs.
-        #[arg(long)]
-        no_logs: bool,
-        /// Scenes folder.
-        #[arg(long, default_value = "scenes")]
-        scenes_dir: PathBuf,
-    },
+    Sweep(SweepArgs),
     /// Join shard output folders into one report (identical to a single-machine run).
     Merge {
         /// Shard output folders.
@@ -199,28 +134,7 @@ pub enum Command {
     },
     /// Re-simulate a logged trial from the log alone; --verify compares every message bit for
     /// bit and reports the first divergence (exit 1 on a difference).
-    Replay {
-        /// MCAP log.
-        log: PathBuf,
-        /// Trial id to replay (a log holds one trial; checked if given).
-        #[arg(long)]
-        trial: Option<String>,
-        /// Compare the re-simulation with the log.
-        #[arg(long)]
-        verify: bool,
-        /// Write the re-simulated log here.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// What-if: run the same trial with another hand (from --hands-dir).
-        #[arg(long)]
-        hand: Option<String>,
-        /// What-if: another object-pose error, RHO@BETA.
-        #[arg(long)]
-        object_error: Option<String>,
-        /// What-if: override a simulation or controller parameter, e.g. --param dt=0.002.
-        #[arg(long = "param", value_name = "KEY=VALUE")]
-        params: Vec<String>,
-    },
+    Replay(ReplayArgs),
     /// Export a logged trial's joint traces or contacts as CSV or JSON (stdout).
     Export {
         /// MCAP log.
@@ -315,4 +229,106 @@ impl From<PlacementArg> for crate::sim::demo::Placement {
             PlacementArg::Top => crate::sim::demo::Placement::Top,
         }
     }
+}
+
+/// Arguments of `close`.
+#[derive(clap::Args, Debug)]
+pub struct CloseArgs {
+    /// Hand name (folder under --hands-dir) or path to a hand folder.
+    #[arg(long)]
+    pub hand: String,
+    /// Preshape name (see the hand's preshapes.json).
+    #[arg(long)]
+    pub preshape: String,
+    /// Object URDF.
+    #[arg(long)]
+    pub object: PathBuf,
+    /// Table URDF (default: table.urdf beside the object, if present).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// Palm placement relative to the object.
+    #[arg(long, value_enum, default_value = "side")]
+    pub placement: PlacementArg,
+    /// Gap between the palm and the object's bounding box, mm.
+    #[arg(long, default_value_t = 2.0)]
+    pub gap_mm: f32,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `run`.
+#[derive(clap::Args, Debug)]
+pub struct RunArgs {
+    /// Scene file.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Hand name (folder under --hands-dir) or path.
+    #[arg(long)]
+    pub hand: String,
+    /// Object-pose error of the robot's belief: RHO@BETA, e.g. 5cm@60deg (default: none).
+    #[arg(long, default_value = "0")]
+    pub object_error: String,
+    /// Trial seed (recorded in the result).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Skip the hold test.
+    #[arg(long)]
+    pub no_hold: bool,
+    /// Folder to write trial.json and plan.json into.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the trial as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `sweep`.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// Sweep spec (sweeps/README.md); default: the embedded sweeps/default.json.
+    pub spec: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Output folder (default: `results/<spec name>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only shard K of N (1-based), e.g. --shard 2/8; join shards with `merge`.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Keep trials already complete in --out (same configuration) and run the rest.
+    #[arg(long)]
+    pub resume: bool,
+    /// Do not write MCAP logs.
+    #[arg(long)]
+    pub no_logs: bool,
+    /// Scenes folder.
+    #[arg(long, default_value = "scenes")]
+    pub scenes_dir: PathBuf,
+}
+
+/// Arguments of `replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// MCAP log.
+    pub log: PathBuf,
+    /// Trial id to replay (a log holds one trial; checked if given).
+    #[arg(long)]
+    pub trial: Option<String>,
+    /// Compare the re-simulation with the log.
+    #[arg(long)]
+    pub verify: bool,
+    /// Write the re-simulated log here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// What-if: run the same trial with another hand (from --hands-dir).
+    #[arg(long)]
+    pub hand: Option<String>,
+    /// What-if: another object-pose error, RHO@BETA.
+    #[arg(long)]
+    pub object_error: Option<String>,
+    /// What-if: override a simulation or controller parameter, e.g. --param dt=0.002.
+    #[arg(long = "param", value_name = "KEY=VALUE")]
+    pub params: Vec<String>,
 }

@@ -27,31 +27,22 @@ pub(super) fn inspect(logs: &[PathBuf]) -> Result<i32> {
 }
 
 /// `replay LOG [--verify] [--out NEW] [what-ifs]`: exit 1 when --verify finds a divergence.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn replay(
-    hands_dir: &Path,
-    log: &Path,
-    trial: Option<&str>,
-    verify: bool,
-    out: Option<&Path>,
-    hand: Option<&str>,
-    object_error: Option<&str>,
-    params: &[String],
-) -> Result<i32> {
-    let logged = crate::replay::read_log(log)?;
-    check_trial_id(&logged, trial)?;
+pub(super) fn replay(hands_dir: &Path, a: &crate::cli::ReplayArgs) -> Result<i32> {
+    let logged = crate::replay::read_log(&a.log)?;
+    check_trial_id(&logged, a.trial.as_deref())?;
+    let out = a.out.as_deref();
     if let Some(o) = out {
-        refuse_input_as_output(o, log)?;
+        refuse_input_as_output(o, &a.log)?;
     }
     let mut changes = crate::replay::Changes {
-        hand: hand.map(String::from),
+        hand: a.hand.clone(),
         hands_dir: Some(hands_dir.to_path_buf()),
         ..Default::default()
     };
-    if let Some(e) = object_error {
+    if let Some(e) = &a.object_error {
         changes.object_error = Some(crate::execute::ObjectError::parse(e).map_err(Error::Usage)?);
     }
-    for p in params {
+    for p in &a.params {
         let (k, v) = p
             .split_once('=')
             .ok_or_else(|| Error::Usage(format!("--param '{p}': expected KEY=VALUE")))?;
@@ -67,7 +58,7 @@ pub(super) fn replay(
         crate::error::write_atomic(o, &r.bytes)?;
         println!("wrote {}", o.display());
     }
-    if !verify {
+    if !a.verify {
         print!("{}", crate::replay::inspect(&r.log));
         return Ok(0);
     }

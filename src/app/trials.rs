@@ -1,6 +1,7 @@
 //! Commands that run trials: `close`, `demo`, `run`, `sweep`, `merge`.
 
 use super::models::{files_in, hand_dirs, validate_all};
+use crate::cli::{CloseArgs, RunArgs, SweepArgs};
 use crate::error::{to_json_pretty, Error, Result};
 use crate::execute::{ObjectError, TrialSpec};
 use crate::math::Pose;
@@ -28,20 +29,11 @@ fn table_for(object: &Path, table: Option<&PathBuf>) -> Result<Vec<(ObjectModel,
 }
 
 /// `close`: exit 1 if nothing touched or hand links touched each other.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn close(
-    hands_dir: &Path,
-    hand: &str,
-    preshape: &str,
-    object: &Path,
-    table: Option<&Path>,
-    placement: Placement,
-    gap_mm: f32,
-    json: bool,
-) -> Result<i32> {
-    let hand = HandModel::load(&resolve_hand_dir(hands_dir, hand)?)?;
-    let obj = ObjectModel::load(object)?;
-    let fixtures = table_for(object, table.map(Path::to_path_buf).as_ref())?;
+pub(super) fn close(hands_dir: &Path, a: &CloseArgs) -> Result<i32> {
+    let gap_mm = a.gap_mm;
+    let hand = HandModel::load(&resolve_hand_dir(hands_dir, &a.hand)?)?;
+    let obj = ObjectModel::load(&a.object)?;
+    let fixtures = table_for(&a.object, a.table.as_ref())?;
     if !gap_mm.is_finite() || gap_mm.abs() > 1000.0 {
         return Err(Error::Usage(format!(
             "--gap-mm must be a finite number within ±1000 mm, got {gap_mm}"
@@ -49,14 +41,14 @@ pub(super) fn close(
     }
     let r = run_close(
         &hand,
-        preshape,
+        &a.preshape,
         &obj,
         &fixtures,
-        placement,
+        a.placement.into(),
         gap_mm / 1e3,
         &SimParams::default(),
     )?;
-    if json {
+    if a.json {
         println!("{}", to_json_pretty(&r, "the close result")?);
     } else {
         print!("{r}");
@@ -174,21 +166,10 @@ fn print_perfect_row(o: &TrialOutcome) -> bool {
     t.flags.blow_up || t.flags.self_contact || t.fingers_in_contact().len() < 2
 }
 
-/// Arguments of `run`.
-pub(super) struct RunArgs<'a> {
-    pub scene: &'a Path,
-    pub hand: &'a str,
-    pub object_error: &'a str,
-    pub seed: u64,
-    pub hold: bool,
-    pub out: Option<&'a Path>,
-    pub json: bool,
-}
-
 /// `run`: one trial through the trial door (`--hand human`: the human reference itself).
 pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
-    let err = ObjectError::parse(a.object_error).map_err(Error::Usage)?;
-    let hand_dir = resolve_hand_dir(hands_dir, a.hand)?;
+    let err = ObjectError::parse(&a.object_error).map_err(Error::Usage)?;
+    let hand_dir = resolve_hand_dir(hands_dir, &a.hand)?;
     let hand = HandModel::load(&hand_dir)?.name;
     let hands: Vec<(String, PathBuf)> = if hand == HUMAN {
         vec![]
@@ -196,8 +177,8 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
         vec![(hand.clone(), hand_dir)]
     };
     let mut models = Models::from_dirs(&hands, &hands_dir.join(HUMAN))?;
-    let scene = models.add_scene(a.scene)?;
-    let spec = TrialSpec::single(&hand, &scene, err, a.seed, a.hold);
+    let scene = models.add_scene(&a.scene)?;
+    let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
     let o = crate::trial::run(&models, &spec, &Params::default())?;
     let Some(trial) = &o.trial else {
         let why = match &o.status {
@@ -206,7 +187,7 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
         };
         return Err(Error::Sim(format!("trial {}: {why}", spec.id)));
     };
-    if let Some(dir) = a.out {
+    if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).map_err(|e| crate::error::io_err(dir, e))?;
         let write =
             |name: &str, v: String| crate::error::write_atomic(&dir.join(name), v.as_bytes());
@@ -224,24 +205,15 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     Ok((trial.flags.blow_up || trial.flags.self_contact) as i32)
 }
 
-/// Arguments of `sweep` besides the spec.
-pub(super) struct SweepArgs<'a> {
-    pub threads: usize,
-    pub out: Option<PathBuf>,
-    pub shard: Option<&'a str>,
-    pub resume: bool,
-    pub logs: bool,
-    pub scenes_dir: &'a Path,
-}
-
 /// `sweep [SPEC]`: exit 1 if a trial failed.
-pub(super) fn sweep(hands_dir: &Path, spec: Option<&Path>, a: &SweepArgs) -> Result<i32> {
-    let spec = match spec {
+pub(super) fn sweep(hands_dir: &Path, a: &SweepArgs) -> Result<i32> {
+    let spec = match &a.spec {
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
     };
     let shard = a
         .shard
+        .as_deref()
         .map(crate::sweep::Shard::parse)
         .transpose()
         .map_err(Error::Usage)?;
@@ -257,7 +229,7 @@ pub(super) fn sweep(hands_dir: &Path, spec: Option<&Path>, a: &SweepArgs) -> Res
         threads: a.threads,
         shard,
         resume: a.resume,
-        logs: a.logs,
+        logs: !a.no_logs,
         progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
     };
     let t0 = std::time::Instant::now();

@@ -148,66 +148,146 @@ pub struct LogMeta {
     pub extra: BTreeMap<String, String>,
 }
 
-/// The MCAP bytes of one trial's log. Needs a finished robot trial and its reference
-/// (`outcome.trial` and `outcome.reference`); reads `models` only for link shapes and the input
-/// files it attaches.
-pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<Vec<u8>> {
-    let plan = &outcome.spec;
-    let missing = |what: &str| Error::encode(format!("the MCAP log of {}", plan.id), what);
-    let t = outcome
-        .trial
-        .as_ref()
-        .ok_or_else(|| missing("the trial did not finish"))?;
-    if outcome.reference.is_none() {
-        return Err(missing("the human reference did not finish"));
+/// An MCAP writer with graspmap's channels; numbers each channel's messages from 1.
+struct Log {
+    w: mcap::Writer<std::io::Cursor<Vec<u8>>>,
+    channels: BTreeMap<&'static str, u16>,
+    seq: BTreeMap<&'static str, u32>,
+    what: String,
+}
+
+impl Log {
+    fn new(what: String) -> Result<Log> {
+        let err = |e: mcap::McapError| Error::encode(&what, e);
+        let mut w = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .profile("")
+            .create(std::io::Cursor::new(Vec::new()))
+            .map_err(err)?;
+        let mut schema_ids = BTreeMap::new();
+        for (name, text) in SCHEMAS {
+            schema_ids.insert(
+                name,
+                w.add_schema(name, "jsonschema", text.as_bytes())
+                    .map_err(err)?,
+            );
+        }
+        let mut channels = BTreeMap::new();
+        for (topic, schema) in CHANNELS {
+            channels.insert(
+                topic,
+                w.add_channel(schema_ids[schema], topic, "json", &BTreeMap::new())
+                    .map_err(err)?,
+            );
+        }
+        Ok(Log {
+            w,
+            channels,
+            seq: BTreeMap::new(),
+            what,
+        })
     }
-    let rec = TrialRecord::of(outcome, &meta.config_hash);
-    let hand = models.hand(&plan.hand)?;
-    let scene = models.scene(&plan.scene)?;
-    let what = format!("the MCAP log of {}", plan.id);
-    let err = |e: mcap::McapError| Error::encode(what.clone(), e);
-    let mut w = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_level(1)
-        .profile("")
-        .create(std::io::Cursor::new(Vec::new()))
-        .map_err(err)?;
-    let mut schema_ids = BTreeMap::new();
-    for (name, text) in SCHEMAS {
-        schema_ids.insert(
-            name,
-            w.add_schema(name, "jsonschema", text.as_bytes())
-                .map_err(err)?,
-        );
+
+    fn err(&self, e: mcap::McapError) -> Error {
+        Error::encode(&self.what, e)
     }
-    let mut ch = BTreeMap::new();
-    for (topic, schema) in CHANNELS {
-        ch.insert(
-            topic,
-            w.add_channel(schema_ids[schema], topic, "json", &BTreeMap::new())
-                .map_err(err)?,
-        );
-    }
-    let mut seq = BTreeMap::new();
-    let mut put = |w: &mut mcap::Writer<std::io::Cursor<Vec<u8>>>,
-                   topic: &str,
-                   t: f32,
-                   v: &Value|
-     -> Result<()> {
-        let s = seq.entry(topic.to_string()).or_insert(0u32);
+
+    /// One JSON message on `topic` at sim time `t`.
+    fn put(&mut self, topic: &'static str, t: f32, v: &Value) -> Result<()> {
+        let s = self.seq.entry(topic).or_insert(0);
         *s += 1;
         let h = mcap::records::MessageHeader {
-            channel_id: ch[topic],
+            channel_id: self.channels[topic],
             sequence: *s,
             log_time: ns(t),
             publish_time: ns(t),
         };
-        w.write_to_known_channel(&h, to_json(v, &format!("{topic} message"))?.as_bytes())
-            .map_err(err)
-    };
-    let names: Vec<String> = hand.tree.joints.iter().map(|j| j.name.clone()).collect();
-    let world_t_object = pose_of(&t.true_object_pose);
-    // Static scene: object and fixtures.
+        let bytes = to_json(v, &format!("{topic} message"))?;
+        self.w
+            .write_to_known_channel(&h, bytes.as_bytes())
+            .map_err(|e| Error::encode(&self.what, e))
+    }
+}
+
+/// The MCAP bytes of one trial's log. Needs a finished robot trial and its reference
+/// (`outcome.trial` and `outcome.reference`); reads `models` only for link shapes and the input
+/// files it attaches. Message order: static scene, the trace, the result at the end of closing,
+/// events, VFs, the trial; then metadata and attachments.
+pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<Vec<u8>> {
+    let plan = &outcome.spec;
+    let what = format!("the MCAP log of {}", plan.id);
+    let t = outcome
+        .trial
+        .as_ref()
+        .ok_or_else(|| Error::encode(&what, "the trial did not finish"))?;
+    if outcome.reference.is_none() {
+        return Err(Error::encode(&what, "the human reference did not finish"));
+    }
+    let hand = models.hand(&plan.hand)?;
+    let scene = models.scene(&plan.scene)?;
+    let mut log = Log::new(what)?;
+    put_scene(&mut log, hand, scene, pose_of(&t.true_object_pose))?;
+    put_trace(&mut log, hand, t)?;
+    let t_close = t
+        .execution
+        .as_ref()
+        .and_then(|e| e.waypoints.iter().find(|w| w.kind == "close"))
+        .map(|w| w.t + t.close.duration_s)
+        .unwrap_or(t.sim_time_s);
+    put_closed(&mut log, outcome, t, t_close)?;
+    put_events(&mut log, t, t_close)?;
+    log.put(
+        "/vf",
+        t_close,
+        &json!({ "timestamp": ts(t_close), "robot": outcome.robot_vf, "human": outcome.human_vf, "comparison": outcome.comparison }),
+    )?;
+    let mut trial_json = serde_json::to_value(t).map_err(|e| Error::encode(&log.what, e))?;
+    if let Some(o) = trial_json.as_object_mut() {
+        o.remove("trace");
+    }
+    let rec = TrialRecord::of(outcome, &meta.config_hash);
+    let t_end = t.sim_time_s;
+    log.put(
+        "/trial",
+        t_end,
+        &json!({ "timestamp": ts(t_end), "record": rec, "trial": trial_json, "true_object_pose": t.true_object_pose, "believed_object_pose": t.believed_object_pose }),
+    )?;
+    let md = metadata(outcome, meta)?;
+    log.w
+        .write_metadata(&mcap::records::Metadata {
+            name: "graspmap".into(),
+            metadata: md,
+        })
+        .map_err(|e| log.err(e))?;
+    for f in models.trial_files(hand, scene) {
+        let data = std::fs::read(&f).map_err(|e| crate::error::io_err(&f, e))?;
+        let media = if f.extension().is_some_and(|e| e == "urdf") {
+            "application/xml"
+        } else {
+            "application/json"
+        };
+        log.w
+            .attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: attach_name(&f),
+                media_type: media.into(),
+                data: Cow::Owned(data),
+            })
+            .map_err(|e| log.err(e))?;
+    }
+    log.w.finish().map_err(|e| log.err(e))?;
+    Ok(log.w.into_inner().into_inner())
+}
+
+/// The static scene at t = 0: object, fixture and link primitives, and the fixed frames.
+fn put_scene(
+    log: &mut Log,
+    hand: &crate::model::HandModel,
+    scene: &crate::model::Scene,
+    world_t_object: Pose,
+) -> Result<()> {
     let mut entities = vec![primitive_entities(
         &scene.object.shapes,
         "object",
@@ -235,8 +315,7 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
             ));
         }
     }
-    put(
-        &mut w,
+    log.put(
         "/scene",
         0.0,
         &json!({ "deletions": [], "entities": entities }),
@@ -245,9 +324,17 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
     for (i, (_, p)) in scene.fixtures.iter().enumerate() {
         fixture_tf.push(tf(0.0, "world", &format!("fixture{i}"), *p));
     }
-    put(&mut w, "/tf", 0.0, &json!({ "transforms": fixture_tf }))?;
-    // Per-sample joint states, tactile readings and link frames (FK from the joint values and
-    // the wrist pose; the wrist keeps the palm orientation of the plan).
+    log.put("/tf", 0.0, &json!({ "transforms": fixture_tf }))
+}
+
+/// Per trace sample: joint states, palm-pad cells and every link frame (FK from the joint values
+/// and the wrist pose; the wrist keeps the palm orientation of the plan).
+fn put_trace(
+    log: &mut Log,
+    hand: &crate::model::HandModel,
+    t: &crate::execute::Trial,
+) -> Result<()> {
+    let names: Vec<String> = hand.tree.joints.iter().map(|j| j.name.clone()).collect();
     let base_rot = t
         .execution
         .as_ref()
@@ -263,14 +350,12 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
         .unwrap_or(Quat::IDENTITY);
     for s in &t.trace {
         let tt = s.joints.t;
-        put(
-            &mut w,
+        log.put(
             "/joint_states",
             tt,
             &json!({ "timestamp": ts(tt), "t": tt, "name": names, "position": s.joints.q }),
         )?;
-        put(
-            &mut w,
+        log.put(
             "/tactile/palm",
             tt,
             &json!({ "timestamp": ts(tt), "t": tt, "pad": hand.pads[hand.palm_pad].name, "cells": s.palm_cells, "total_n": s.palm_cells.iter().sum::<f32>() }),
@@ -284,28 +369,30 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
             .enumerate()
             .map(|(i, l)| tf(tt, "world", &l.name, poses[i]))
             .collect();
-        put(&mut w, "/tf", tt, &json!({ "transforms": tfs }))?;
+        log.put("/tf", tt, &json!({ "transforms": tfs }))?;
     }
-    let t_end = t.sim_time_s;
-    let t_close = t
-        .execution
-        .as_ref()
-        .and_then(|e| e.waypoints.iter().find(|w| w.kind == "close"))
-        .map(|w| w.t + t.close.duration_s)
-        .unwrap_or(t_end);
-    put(
-        &mut w,
+    Ok(())
+}
+
+/// At the end of closing: the object's frame, the contacts, and the contact arrows (length ∝
+/// force, 5 mm/N) with the robot (green) and human (magenta) VF arrows, in the world frame.
+fn put_closed(
+    log: &mut Log,
+    outcome: &TrialOutcome,
+    t: &crate::execute::Trial,
+    t_close: f32,
+) -> Result<()> {
+    let world_t_object = pose_of(&t.true_object_pose);
+    log.put(
         "/tf",
         t_close,
         &json!({ "transforms": [tf(t_close, "world", "object", pose_of(&t.object_pose_after_close))] }),
     )?;
-    put(
-        &mut w,
+    log.put(
         "/contacts",
         t_close,
         &json!({ "timestamp": ts(t_close), "t": t_close, "contacts": t.contacts }),
     )?;
-    // Contact arrows (length ∝ force, 5 mm/N) and VF arrows, in the world frame.
     let mut arrows: Vec<Value> = t
         .contacts
         .iter()
@@ -318,11 +405,15 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
             )
         })
         .collect();
-    let robot_vf = outcome.robot_vf.as_ref();
-    let human_vf = outcome.human_vf.as_ref();
     for (d, color) in [
-        (&robot_vf, json!({ "r": 0.1, "g": 0.8, "b": 0.1, "a": 1.0 })),
-        (&human_vf, json!({ "r": 0.9, "g": 0.2, "b": 0.9, "a": 1.0 })),
+        (
+            &outcome.robot_vf,
+            json!({ "r": 0.1, "g": 0.8, "b": 0.1, "a": 1.0 }),
+        ),
+        (
+            &outcome.human_vf,
+            json!({ "r": 0.9, "g": 0.2, "b": 0.9, "a": 1.0 }),
+        ),
     ] {
         for v in d.iter().flat_map(|d| d.vfs.iter()) {
             let p = world_t_object.transform_point(Vec3::new(
@@ -337,70 +428,48 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
     }
     let arrow_entity = json!({ "timestamp": ts(t_close), "frame_id": "world", "id": "contacts_and_vfs", "lifetime": { "sec": 0, "nsec": 0 }, "frame_locked": false, "metadata": [],
         "arrows": arrows, "cubes": [], "spheres": [], "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": [] });
-    put(
-        &mut w,
+    log.put(
         "/scene",
         t_close,
         &json!({ "deletions": [], "entities": [arrow_entity] }),
-    )?;
-    // Events.
+    )
+}
+
+/// Events: first touch, replans, breakaways, end of closing, hold.
+fn put_events(log: &mut Log, t: &crate::execute::Trial, t_close: f32) -> Result<()> {
+    let event = |log: &mut Log, at: f32, kind: &str, detail: Value| {
+        log.put(
+            "/events",
+            at,
+            &json!({ "timestamp": ts(at), "t": at, "kind": kind, "detail": detail }),
+        )
+    };
     if let Some(e) = &t.execution {
         if let Some(f) = &e.first_touch {
-            put(
-                &mut w,
-                "/events",
-                f.t,
-                &json!({ "timestamp": ts(f.t), "t": f.t, "kind": "first_touch", "detail": f }),
-            )?;
+            event(log, f.t, "first_touch", json!(f))?;
         }
         for r in &e.replans {
-            put(
-                &mut w,
-                "/events",
-                r.touch.t,
-                &json!({ "timestamp": ts(r.touch.t), "t": r.touch.t, "kind": "replan", "detail": r }),
-            )?;
+            event(log, r.touch.t, "replan", json!(r))?;
         }
     }
     for b in &t.close.breakaways {
-        put(
-            &mut w,
-            "/events",
-            b.t,
-            &json!({ "timestamp": ts(b.t), "t": b.t, "kind": "breakaway", "detail": b }),
-        )?;
+        event(log, b.t, "breakaway", json!(b))?;
     }
-    put(
-        &mut w,
-        "/events",
+    event(
+        log,
         t_close,
-        &json!({ "timestamp": ts(t_close), "t": t_close, "kind": "close_end", "detail": { "joints": t.close.joints, "timed_out": t.close.timed_out } }),
+        "close_end",
+        json!({ "joints": t.close.joints, "timed_out": t.close.timed_out }),
     )?;
     if let Some(h) = &t.hold {
-        put(
-            &mut w,
-            "/events",
-            t_end,
-            &json!({ "timestamp": ts(t_end), "t": t_end, "kind": "hold", "detail": h }),
-        )?;
+        event(log, t.sim_time_s, "hold", json!(h))?;
     }
-    put(
-        &mut w,
-        "/vf",
-        t_close,
-        &json!({ "timestamp": ts(t_close), "robot": robot_vf, "human": human_vf, "comparison": outcome.comparison }),
-    )?;
-    let mut trial_json = serde_json::to_value(t).map_err(|e| Error::encode(&what, e))?;
-    if let Some(o) = trial_json.as_object_mut() {
-        o.remove("trace");
-    }
-    put(
-        &mut w,
-        "/trial",
-        t_end,
-        &json!({ "timestamp": ts(t_end), "record": rec, "trial": trial_json, "true_object_pose": t.true_object_pose, "believed_object_pose": t.believed_object_pose }),
-    )?;
-    // Metadata and attachments.
+    Ok(())
+}
+
+/// The `graspmap` metadata record: versions, provenance and the parameters.
+fn metadata(outcome: &TrialOutcome, meta: &LogMeta) -> Result<BTreeMap<String, String>> {
+    let plan = &outcome.spec;
     let mut md = BTreeMap::new();
     md.insert(
         "graspmap_version".to_string(),
@@ -431,31 +500,5 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
     for (k, v) in &meta.extra {
         md.insert(k.clone(), v.clone());
     }
-    w.write_metadata(&mcap::records::Metadata {
-        name: "graspmap".into(),
-        metadata: md,
-    })
-    .map_err(err)?;
-    let files = models.trial_files(hand, scene);
-    for f in files {
-        let data = std::fs::read(&f).map_err(|e| Error::Io {
-            path: f.clone(),
-            err: e,
-        })?;
-        let media = if f.extension().is_some_and(|e| e == "urdf") {
-            "application/xml"
-        } else {
-            "application/json"
-        };
-        w.attach(&mcap::Attachment {
-            log_time: 0,
-            create_time: 0,
-            name: attach_name(&f),
-            media_type: media.into(),
-            data: Cow::Owned(data),
-        })
-        .map_err(err)?;
-    }
-    w.finish().map_err(err)?;
-    Ok(w.into_inner().into_inner())
+    Ok(md)
 }

@@ -456,9 +456,7 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "rows": rows });
     write_atomic(
         &out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)
-            .map_err(|e| Error::Sim(e.to_string()))?
-            .as_bytes(),
+        crate::error::to_json_pretty(&summary, "summary.json")?.as_bytes(),
     )?;
     write_atomic(
         &out.join("report.md"),

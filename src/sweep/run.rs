@@ -196,7 +196,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     let failed_now = std::sync::atomic::AtomicUsize::new(0);
     let meta = crate::log::LogMeta {
         sweep_spec: to_json(&cfg.spec, "the sweep spec")?,
-        config_hash: hash.clone(),
+        config_hash: hash,
         extra: Default::default(),
     };
     let results: Vec<Result<()>> = pool.install(|| {
@@ -206,12 +206,8 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         };
         todo.par_iter()
             .map(|(t, p)| {
-                let o = crate::trial::run_against(&models, t, p, reference_of(&refs, t, p)?)?;
-                if cfg.logs && o.trial.is_some() && o.reference.is_some() {
-                    let path = logs_dir.join(format!("{}.mcap", TrialRecord::file_stem(&t.id)));
-                    write_atomic(&path, &crate::log::write(&o, &models, &meta)?)?;
-                }
-                let rec = TrialRecord::of(&o, &hash);
+                let logs = cfg.logs.then_some(logs_dir.as_path());
+                let rec = run_and_record(&models, t, p, reference_of(&refs, t, p)?, logs, &meta)?;
                 if !rec.status.is_ok() {
                     let n = failed_now.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     bar.set_message(n.to_string());
@@ -244,6 +240,23 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         skipped,
         failed,
     })
+}
+
+/// One trial through the door, its log (when `logs_dir` is given) and its record.
+fn run_and_record(
+    models: &Models,
+    t: &TrialSpec,
+    p: &Params,
+    reference: &SharedReference,
+    logs_dir: Option<&Path>,
+    meta: &crate::log::LogMeta,
+) -> Result<TrialRecord> {
+    let o = crate::trial::run_against(models, t, p, reference)?;
+    if let (Some(dir), Some(_), Some(_)) = (logs_dir, &o.trial, &o.reference) {
+        let path = dir.join(format!("{}.mcap", TrialRecord::file_stem(&t.id)));
+        write_atomic(&path, &crate::log::write(&o, models, meta)?)?;
+    }
+    Ok(TrialRecord::of(&o, &meta.config_hash))
 }
 
 /// `sweep.json`: the spec, the configuration hash, the graspmap version and the shard.
