@@ -255,3 +255,112 @@ fn object_error_parsing_and_bad_values() {
         assert!(ObjectError::parse(bad).is_err(), "{bad} must be rejected");
     }
 }
+
+/// Issue «Physically faithful grasps» #5 and #7: contacts were expressed in the object frame of
+/// the pose before closing (a shoved can counted as grasp error), 56 of 128 points were exact
+/// duplicates and the depth came from stale manifold data (−41 mm while FK showed ≤ 2.8 mm).
+#[test]
+fn contact_sets_are_taken_in_the_object_frame_at_the_end_of_closing() {
+    // The human reference of Large Diameter shoves the can (one builder for robot and human).
+    let sc = scene("large_diameter");
+    let t = run_human_reference(&load_hand("human"), &sc, &SimParams::default()).unwrap();
+    let after = t.object_pose_after_close;
+    let moved = graspmap::math::vec3(after.xyz) - graspmap::math::vec3(t.true_object_pose.xyz);
+    assert!(
+        moved.length() > 1e-3,
+        "this grasp shoves the can: {moved:?}"
+    );
+    let world_t_object = graspmap::math::Pose::from_parts(
+        graspmap::math::vec3(after.xyz),
+        graspmap::math::Quat::from_xyzw(after.xyzw[0], after.xyzw[1], after.xyzw[2], after.xyzw[3]),
+    );
+    let in_object: Vec<[f64; 3]> = t
+        .contact_set
+        .fingers
+        .iter()
+        .flat_map(|f| f.contacts.iter().map(|c| c.position))
+        .collect();
+    let from_world: Vec<[f64; 3]> = t
+        .contacts
+        .iter()
+        .filter(|c| c.force_n > 0.0)
+        .map(|c| {
+            let p = world_t_object.inverse_transform_point(graspmap::math::vec3(c.point));
+            [p.x as f64, p.y as f64, p.z as f64]
+        })
+        .collect();
+    assert_eq!(in_object.len(), from_world.len());
+    for p in &in_object {
+        assert!(
+            from_world
+                .iter()
+                .any(|q| (0..3).all(|i| (p[i] - q[i]).abs() < 1e-6)),
+            "{p:?} is not a contact in the object frame at the end of closing"
+        );
+    }
+    // No two points of one link on one body closer than the merge radius.
+    for (i, a) in t.contacts.iter().enumerate() {
+        for b in &t.contacts[i + 1..] {
+            let d = (graspmap::math::vec3(a.point) - graspmap::math::vec3(b.point)).length();
+            assert!(
+                a.link != b.link || d >= graspmap::sim::contacts::MERGE_RADIUS_M,
+                "duplicate contact on {}: {d} m apart",
+                a.link
+            );
+        }
+    }
+    // Depth is geometric: never negative, and a soft contact sinks millimetres, not centimetres.
+    for c in &t.contacts {
+        assert!(
+            (0.0..0.01).contains(&c.depth_m),
+            "{} depth {} m",
+            c.link,
+            c.depth_m
+        );
+    }
+}
+
+/// Issue «Physically faithful grasps» #1: contacts with fixtures were invisible in the trial and
+/// the logs. Every trial now records them and the peaks over the trial.
+#[test]
+fn fixture_contacts_and_peak_forces_are_recorded() {
+    let hand = load_hand("karlsruhe");
+    let sc = scene("pinch");
+    let t = trial(
+        &hand,
+        &sc,
+        ObjectError {
+            rho_m: 0.05,
+            beta_rad: 0.0,
+            yaw_rad: 0.0,
+        },
+    );
+    let ph = &t.physics;
+    let fixture_peak = ph
+        .peak_contact_force_n
+        .iter()
+        .filter(|(b, _)| b.starts_with("fixture"))
+        .map(|(_, f)| *f)
+        .fold(0.0, f32::max);
+    assert!(fixture_peak > 0.0, "the thumb meets the stand: {ph:?}");
+    assert!(ph
+        .max_penetration_m
+        .keys()
+        .any(|b| b.starts_with("fixture")));
+    assert!(ph.object_peak_speed_close_m_s >= 0.0 && ph.object_displacement_close_m >= 0.0);
+    // Perfect data on the can: the palm presses the can, nothing presses the table hard.
+    let b = trial(
+        &load_hand("barrett"),
+        &scene("large_diameter"),
+        ObjectError::NONE,
+    );
+    assert!(b.physics.peak_contact_force_n["object"] > 0.0);
+    for c in b.contacts.iter().chain(&b.fixture_contacts) {
+        assert!(
+            c.body == "object" || c.body.starts_with("fixture"),
+            "{}",
+            c.body
+        );
+    }
+    assert!(b.fixture_contacts.iter().all(|c| c.body != "object"));
+}

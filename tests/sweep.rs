@@ -264,3 +264,72 @@ fn rapier_version_constant_matches_the_lockfile() {
     );
     assert!(lock.contains(&want), "update graspmap::log::RAPIER_VERSION");
 }
+
+/// Issue «Physically faithful grasps» #11: misses were "ok" and rows averaged a subset while
+/// counting all. Now every row says scored/total, misses, drops and failures, and every figure
+/// slot says how many trials it averages (an empty one is marked, never a blank).
+#[test]
+fn the_report_counts_what_it_averages() {
+    let d = setup("report_counts");
+    let text = serde_json::json!({
+        "version": 1, "name": "counts", "hands": ["karlsruhe"], "scenes": ["pinch"],
+        "include_no_error": true, "rho_m": [0.05], "directions": 2, "hold_test": true
+    })
+    .to_string();
+    let spec = SweepSpec::parse(&text, Path::new("counts.json")).unwrap();
+    run_sweep(&cfg(spec, d.clone(), 2, false)).unwrap();
+    let csv = std::fs::read_to_string(d.join("trials.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<String>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    let outcome = col("outcome");
+    let missed = rows.iter().filter(|r| r[outcome] == "missed").count();
+    let scored = rows
+        .iter()
+        .filter(|r| !r[col("position_error_mm")].is_empty())
+        .count();
+    for r in &rows {
+        let no_contact = r[col("flags")].contains("no_contact");
+        assert_eq!(no_contact, r[outcome] == "missed", "{r:?}");
+    }
+    let md = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert!(
+        md.contains("configuration ") && md.contains("![VF errors](errors.svg)"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| scored/trials | missed | dropped | failed |"),
+        "{md}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let total_scored: u64 = summary["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            assert_eq!(r["scored"], r["position_error_mm"]["n"], "{r}");
+            r["scored"].as_u64().unwrap()
+        })
+        .sum();
+    assert_eq!(total_scored as usize, scored);
+    let total_missed: usize = summary["outcomes"]["missed"].as_u64().unwrap_or(0) as usize;
+    assert_eq!(total_missed, missed);
+    // The rho row of the figure names n/total for its slot.
+    let rho = summary["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["condition"] == "rho50mm")
+        .unwrap();
+    let label = format!("{}/{}", rho["scored"], rho["trials"]);
+    let svg: String = std::fs::read_to_string(d.join("errors.svg"))
+        .unwrap()
+        .split_whitespace()
+        .collect();
+    assert!(svg.contains(&format!(">{label}<")), "figure lacks {label}");
+}

@@ -133,6 +133,9 @@ pub struct RobotIo<'a> {
     /// Trace sink: joint states, wrist pose and palm force every `trace_every` steps.
     pub trace: Vec<TraceSample>,
     trace_every: usize,
+    /// The harness's record of the trial's physics (peaks, object motion); the controller
+    /// never reads it.
+    pub(crate) monitor: crate::sim::monitor::Monitor,
 }
 
 /// One trace sample.
@@ -154,6 +157,7 @@ impl<'a> RobotIo<'a> {
             w,
             trace: Vec::new(),
             trace_every: trace_every.max(1),
+            monitor: Default::default(),
         }
     }
     /// Simulated time, s.
@@ -164,6 +168,7 @@ impl<'a> RobotIo<'a> {
         if self.w.steps % self.trace_every as u64 == 0 {
             self.trace.push(trace_sample(self.hand, self.w));
         }
+        self.monitor.observe(self.hand, self.w);
     }
     /// Commands the wrist (hand base pose) for the next step and steps the world.
     pub fn step_to(&mut self, world_t_base: Pose) {
@@ -190,12 +195,17 @@ impl<'a> RobotIo<'a> {
         let hand = self.hand;
         let every = self.trace_every as u64;
         let mut trace = std::mem::take(&mut self.trace);
+        let mut monitor = std::mem::take(&mut self.monitor);
+        monitor.close_started(self.w);
         let out = close(hand, self.w, pre, params, |w| {
             if w.steps % every == 0 {
                 trace.push(trace_sample(hand, w));
             }
+            monitor.observe_closing(hand, w);
         });
+        monitor.close_ended(self.w);
         self.trace = trace;
+        self.monitor = monitor;
         out
     }
     /// Non-finite state detected.

@@ -78,8 +78,15 @@ pub struct Trial {
     pub close: CloseOutcome,
     /// Hand–object contacts at the end of closing, world frame.
     pub contacts: Vec<HandContact>,
-    /// The same contacts grouped by real finger, in the TRUE object frame (VF input).
+    /// Hand–fixture contacts (table, stands) at the end of closing, world frame.
+    #[serde(default)]
+    pub fixture_contacts: Vec<HandContact>,
+    /// The object contacts grouped by real finger, in the object's frame at the end of closing
+    /// (the VF input: an object shoved by the hand does not count as grasp error).
     pub contact_set: ContactSet,
+    /// Peak contact forces and penetration per body, object motion while closing.
+    #[serde(default)]
+    pub physics: crate::sim::monitor::PhysicsRecord,
     /// Hold test (None when not run).
     pub hold: Option<Hold>,
     /// Final joint values (one per URDF joint).
@@ -111,7 +118,8 @@ impl Trial {
     }
 }
 
-/// Groups contacts by real finger in the object frame `world_t_object` (the TRUE pose).
+/// Groups contacts by real finger in the object frame `world_t_object` (the object's pose at
+/// the instant the contacts were taken). The one contact-set builder for robot and human.
 pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: Pose) -> ContactSet {
     let inv = world_t_object.inverse();
     let mut fingers: Vec<FingerContacts> = hand
@@ -137,7 +145,7 @@ pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: P
     fingers.retain(|f| !f.contacts.is_empty());
     ContactSet {
         version: 1,
-        frame: "object frame of the true object pose, m".into(),
+        frame: "object frame at the end of closing, m".into(),
         fingers,
     }
 }
@@ -151,48 +159,73 @@ pub fn believed_pose(true_pose: Pose, err: &super::spec::ObjectError) -> Pose {
     )
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The state at the end of closing: what the grasp is evaluated on.
+struct Closed {
+    contacts: Vec<HandContact>,
+    fixture_contacts: Vec<HandContact>,
+    self_contact: bool,
+    world_t_object: Pose,
+}
+
+impl Closed {
+    fn take(hand: &HandModel, w: &SimWorld, self_contact: bool) -> Closed {
+        Closed {
+            contacts: hand_object_contacts(hand, w),
+            fixture_contacts: crate::sim::contacts::hand_fixture_contacts(hand, w),
+            self_contact: self_contact || hand_self_contacts(w) > 0,
+            world_t_object: w.object_pose(),
+        }
+    }
+}
+
+/// What a run produced besides the world's final state.
+struct Run {
+    execution: Option<Execution>,
+    close: CloseOutcome,
+    hold: Option<Hold>,
+    trace: Vec<TraceSample>,
+    physics: crate::sim::monitor::PhysicsRecord,
+}
+
 fn finish(
     hand: &HandModel,
     scene: &Scene,
     w: &SimWorld,
     spec: &TrialSpec,
     believed: Pose,
-    execution: Option<Execution>,
-    close: CloseOutcome,
-    hold: Option<Hold>,
-    trace: Vec<TraceSample>,
-    contacts: Vec<HandContact>,
-    self_contact: bool,
-    after_close: Pose,
+    run: Run,
+    closed: Closed,
 ) -> Trial {
     let obj = w.object_pose();
     let fell = obj.translation.z < -0.05 || obj.translation.length() > 5.0;
     let blow = w.has_non_finite();
-    let cs = contact_set(hand, &contacts, scene.world_t_object);
+    let cs = contact_set(hand, &closed.contacts, closed.world_t_object);
     Trial {
         spec: spec.clone(),
         grasp: scene.grasp.id(),
         true_object_pose: scene.world_t_object.into(),
         believed_object_pose: believed.into(),
         flags: Flags {
-            replan_bound_hit: execution
+            replan_bound_hit: run
+                .execution
                 .as_ref()
                 .map(|e| e.replan_bound_hit)
                 .unwrap_or(false),
             blow_up: blow,
             object_fell: fell,
             no_contact: cs.fingers.is_empty(),
-            self_contact,
+            self_contact: closed.self_contact,
         },
-        execution,
-        close,
+        execution: run.execution,
+        close: run.close,
         contact_set: cs,
-        contacts,
-        hold,
+        contacts: closed.contacts,
+        fixture_contacts: closed.fixture_contacts,
+        physics: run.physics,
+        hold: run.hold,
         final_joints: sample(hand, w).q,
-        object_pose_after_close: after_close.into(),
-        trace,
+        object_pose_after_close: closed.world_t_object.into(),
+        trace: run.trace,
         sim_time_s: w.t,
         steps: w.steps,
     }
@@ -255,17 +288,18 @@ fn run_trial_inner(
     let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
     let mut exec = execute(hand, &task, &mut io, sim, cp)?;
     let mut trace = std::mem::take(&mut io.trace);
+    let mut monitor = std::mem::take(&mut io.monitor);
     drop(io);
     // The grasp is evaluated where closing ended, before the hold test moves anything.
-    let contacts = hand_object_contacts(hand, &w);
-    let self_contact = hand_self_contacts(&w) > 0;
-    let after_close = w.object_pose();
+    let closed = Closed::take(hand, &w, false);
     let hold = if spec.hold_test {
         let z0 = w.object_pose().translation.z;
         let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
         io.trace = trace;
+        io.monitor = monitor;
         lift(hand, &mut io, cp, sim, &mut exec.waypoints);
         trace = std::mem::take(&mut io.trace);
+        monitor = std::mem::take(&mut io.monitor);
         drop(io);
         let rise = w.object_pose().translation.z - z0;
         let touched = !hand_object_contacts(hand, &w).is_empty();
@@ -277,21 +311,14 @@ fn run_trial_inner(
     } else {
         None
     };
-    let close = exec.close.clone();
-    Ok(finish(
-        hand,
-        scene,
-        &w,
-        spec,
-        believed,
-        Some(exec),
-        close,
+    let run = Run {
+        close: exec.close.clone(),
+        execution: Some(exec),
         hold,
         trace,
-        contacts,
-        self_contact,
-        after_close,
-    ))
+        physics: monitor.record,
+    };
+    Ok(finish(hand, scene, &w, spec, believed, run, closed))
 }
 
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,
@@ -320,10 +347,14 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         w.step();
     }
     let mut self_contact = false;
+    let mut monitor = crate::sim::monitor::Monitor::default();
+    monitor.close_started(&w);
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
         self_contact |= hand_self_contacts(w) > 0;
+        monitor.observe_closing(human, w);
     });
-    let contacts = hand_object_contacts(human, &w);
+    monitor.close_ended(&w);
+    let closed = Closed::take(human, &w, self_contact);
     let spec = TrialSpec::single(
         &human.name,
         &scene.name,
@@ -331,20 +362,21 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         0,
         false,
     );
-    let after_close = w.object_pose();
+    let run = Run {
+        execution: None,
+        close,
+        hold: None,
+        trace: vec![],
+        physics: monitor.record,
+    };
     Ok(finish(
         human,
         scene,
         &w,
         &spec,
         scene.world_t_object,
-        None,
-        close,
-        None,
-        vec![],
-        contacts,
-        self_contact,
-        after_close,
+        run,
+        closed,
     ))
 }
 
@@ -455,6 +487,45 @@ pub fn describe(t: &Trial) -> String {
     for c in &t.contacts {
         let _ = writeln!(s, "      {:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N", c.finger, c.link, c.point[0] * 1e3, c.point[1] * 1e3, c.point[2] * 1e3, c.normal[0], c.normal[1], c.normal[2], c.force_n);
     }
+    for c in &t.fixture_contacts {
+        let _ = writeln!(
+            s,
+            "      {:<7} {:<12} on {:<9} p [{:>6.1} {:>6.1} {:>6.1}] mm  {:>6.2} N",
+            c.finger,
+            c.link,
+            c.body,
+            c.point[0] * 1e3,
+            c.point[1] * 1e3,
+            c.point[2] * 1e3,
+            c.force_n
+        );
+    }
+    let ph = &t.physics;
+    let peaks: Vec<String> = ph
+        .peak_contact_force_n
+        .iter()
+        .map(|(b, f)| {
+            format!(
+                "{b} {f:.1} N / {:.1} mm deep",
+                ph.max_penetration_m.get(b).copied().unwrap_or(0.0) * 1e3
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "  peak contact force and penetration per body over the trial: {}",
+        if peaks.is_empty() {
+            "none".to_string()
+        } else {
+            peaks.join(", ")
+        }
+    );
+    let _ = writeln!(
+        s,
+        "  object while closing: moved {:.1} mm, peak speed {:.3} m/s",
+        ph.object_displacement_close_m * 1e3,
+        ph.object_peak_speed_close_m_s
+    );
     if let Some(h) = &t.hold {
         let _ = writeln!(
             s,

@@ -391,7 +391,7 @@ fn put_closed(
     log.put(
         "/contacts",
         t_close,
-        &json!({ "timestamp": ts(t_close), "t": t_close, "contacts": t.contacts }),
+        &json!({ "timestamp": ts(t_close), "t": t_close, "contacts": t.contacts, "fixture_contacts": t.fixture_contacts, "physics": t.physics }),
     )?;
     let mut arrows: Vec<Value> = t
         .contacts

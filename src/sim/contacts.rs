@@ -1,7 +1,11 @@
-//! Contact read-out from Rapier's narrow phase: hand–object contacts per link and real finger,
-//! tactile pad cells, and checks (hand self-contacts). Only solver manifold points that touch
-//! (distance ≤ 0) or carry an impulse count: speculative points at the prediction distance are
-//! not touch (rapier-notes §5.4).
+//! Contact read-out from Rapier's narrow phase: hand contacts per link and real finger (with
+//! the object and with fixtures), tactile pad cells, and checks (hand self-contacts). Only
+//! solver manifold points that touch (distance ≤ 0) or carry an impulse count: speculative
+//! points at the prediction distance are not touch (docs/rapier-notes.md §5.4). Points of one
+//! link closer than [`MERGE_RADIUS_M`] are merged (Rapier can report the same point in two
+//! manifolds, which would skew VF means), and the penetration depth comes from a geometric
+//! contact query at the current poses (the manifold's `dist` is from before the solver moved
+//! the bodies).
 
 use super::world::{ColliderTag, SimWorld};
 use crate::model::HandModel;
@@ -25,6 +29,66 @@ pub struct HandContact {
     pub depth_m: f32,
     /// Tactile pad and cell index, when the link is a pad.
     pub pad: Option<(String, usize)>,
+    /// What was touched: `object` or `fixture<i>` (ground truth for the record; the robot's
+    /// sensors never see it).
+    #[serde(default = "object_body")]
+    pub body: String,
+}
+
+fn object_body() -> String {
+    "object".into()
+}
+
+/// Contact points of one link on one body closer than this are one contact, m.
+pub const MERGE_RADIUS_M: f32 = 5e-4;
+
+fn body_name(t: ColliderTag) -> String {
+    match t {
+        ColliderTag::Fixture(i) => format!("fixture{i}"),
+        _ => "object".into(),
+    }
+}
+
+/// Geometric penetration depth of two colliders at their current poses, m (0 when apart).
+fn penetration(w: &SimWorld, c1: ColliderHandle, c2: ColliderHandle) -> f32 {
+    let (a, b) = (&w.pw.colliders[c1], &w.pw.colliders[c2]);
+    rapier3d::parry::query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
+        .ok()
+        .flatten()
+        .map(|c| (-c.dist).max(0.0))
+        .unwrap_or(0.0)
+}
+
+/// Merges points closer than [`MERGE_RADIUS_M`]: force summed, point and normal
+/// force-weighted (equal weights when no force), depth the largest.
+fn merge_close(points: Vec<HandContact>) -> Vec<HandContact> {
+    let mut out: Vec<(HandContact, f32)> = Vec::new();
+    for p in points {
+        let v = crate::math::vec3(p.point);
+        let hit = out
+            .iter_mut()
+            .find(|(q, _)| (crate::math::vec3(q.point) - v).length() < MERGE_RADIUS_M);
+        match hit {
+            Some((q, wsum)) => {
+                let wp = p.force_n.max(1e-9);
+                let t = wp / (*wsum + wp);
+                let qp = crate::math::vec3(q.point).lerp(v, t);
+                let qn = crate::math::vec3(q.normal)
+                    .lerp(crate::math::vec3(p.normal), t)
+                    .normalize_or_zero();
+                q.point = crate::math::arr(qp);
+                q.normal = crate::math::arr(qn);
+                q.force_n += p.force_n;
+                q.depth_m = q.depth_m.max(p.depth_m);
+                *wsum += wp;
+            }
+            None => {
+                let wp = p.force_n.max(1e-9);
+                out.push((p, wp));
+            }
+        }
+    }
+    out.into_iter().map(|(p, _)| p).collect()
 }
 
 fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
@@ -36,6 +100,11 @@ fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
 /// All current hand–object contacts with their forces.
 pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
     contacts_where(hand, w, |t| t == ColliderTag::Object)
+}
+
+/// All current hand–fixture contacts (table, stands) with their forces.
+pub fn hand_fixture_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
+    contacts_where(hand, w, |t| matches!(t, ColliderTag::Fixture(_)))
 }
 
 /// Everything the hand touches (object and fixtures): what its tactile sensors feel, without
@@ -55,9 +124,9 @@ fn contacts_where(
     let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
         let (t1, t2) = (tag(w, pair.collider1), tag(w, pair.collider2));
-        let (link, hand_is_1) = match (t1, t2) {
-            (Some(ColliderTag::Hand(l)), Some(o)) if other_ok(o) => (l, true),
-            (Some(o), Some(ColliderTag::Hand(l))) if other_ok(o) => (l, false),
+        let (link, other, hand_is_1) = match (t1, t2) {
+            (Some(ColliderTag::Hand(l)), Some(o)) if other_ok(o) => (l, o, true),
+            (Some(o), Some(ColliderTag::Hand(l))) if other_ok(o) => (l, o, false),
             _ => continue,
         };
         let hand_col = if hand_is_1 {
@@ -67,6 +136,8 @@ fn contacts_where(
         };
         let cpose = *w.pw.colliders[hand_col].position();
         let pad = hand.pads.iter().position(|p| p.link == link);
+        let mut points = Vec::new();
+        let mut depth: Option<f32> = None;
         for m in pair.solver_manifolds() {
             let n = if hand_is_1 {
                 m.data.normal
@@ -88,19 +159,40 @@ fn contacts_where(
                     .finger_of(link)
                     .map(|f| hand.fingers[f.0].name.clone())
                     .unwrap_or_else(|| "unassigned".into());
-                out.push(HandContact {
+                let d =
+                    *depth.get_or_insert_with(|| penetration(w, pair.collider1, pair.collider2));
+                points.push(HandContact {
                     link: hand.tree.link_ref(link).name.clone(),
                     finger,
                     point: [wp.x, wp.y, wp.z],
                     normal: [n.x, n.y, n.z],
                     force_n: p.data.impulse / dt,
-                    depth_m: (-p.dist).max(0.0),
+                    depth_m: d,
                     pad: pad_cell,
+                    body: body_name(other),
                 });
             }
         }
+        out.extend(points);
     }
-    out
+    // Merge per (link, touched body), keeping the order of first appearance.
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for c in &out {
+        let k = (c.link.clone(), c.body.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.into_iter()
+        .flat_map(|(l, b)| {
+            merge_close(
+                out.iter()
+                    .filter(|c| c.link == l && c.body == b)
+                    .cloned()
+                    .collect(),
+            )
+        })
+        .collect()
 }
 
 /// Per-cell normal force of one pad, N, from the contacts.

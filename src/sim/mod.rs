@@ -3,6 +3,7 @@
 pub mod close;
 pub mod contacts;
 pub mod demo;
+pub mod monitor;
 pub mod params;
 pub mod world;
 

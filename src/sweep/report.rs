@@ -67,8 +67,12 @@ pub struct SummaryRow {
     pub params: String,
     /// Trials.
     pub trials: usize,
+    /// Trials with a VF error (the n of the error statistics).
+    pub scored: usize,
     /// Failed trials.
     pub failed: usize,
+    /// Trials by outcome (`held`, `dropped`, `grasped`, `missed`, `failed`).
+    pub outcomes: BTreeMap<String, usize>,
     /// VF position error, mm.
     pub position_error_mm: Stat,
     /// VF orientation error, deg.
@@ -121,6 +125,10 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 }
             }
             let holds: Vec<bool> = ok.iter().filter_map(|r| r.held).collect();
+            let mut outcomes = BTreeMap::new();
+            for r in &rs {
+                *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
+            }
             let n = ok.len().max(1) as f64;
             SummaryRow {
                 hand,
@@ -129,7 +137,9 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 condition,
                 params,
                 trials: rs.len(),
+                scored: pos.len(),
                 failed: rs.len() - ok.len(),
+                outcomes,
                 position_error_mm: stat(&pos),
                 orientation_error_deg: stat(&ori),
                 robot_vfs_mean: (ok.iter().map(|r| r.robot_vfs as f64).sum::<f64>() / n * 1e6)
@@ -167,7 +177,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s");
     for g in &grid {
         s.push(',');
         s.push_str(g);
@@ -219,6 +229,16 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             r.sim_time_s,
             r.steps
         );
+        let _ = write!(
+            s,
+            ",{},{:.3},{:.3},{:.3},{:.3},{:.4}",
+            r.outcome,
+            r.peak_object_force_n,
+            r.peak_fixture_force_n,
+            r.max_penetration_m * 1e3,
+            r.object_shift_close_m * 1e3,
+            r.object_peak_speed_close_m_s
+        );
         for g in &grid {
             let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();
             let _ = write!(s, ",{v}");
@@ -228,11 +248,36 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
     s
 }
 
-/// `report.md` text.
+/// `report.md` text: the outcome counts, then per condition one row per hand × grasp (and
+/// parameter values) with scored/total, misses, drops and failures beside every mean.
 pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord]) -> String {
     let mut s = String::new();
-    let failed = records.iter().filter(|r| !r.status.is_ok()).count();
-    let _ = writeln!(s, "# Sweep '{}'\n\n{}\n\n{} trials, {} failed. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the trials of the condition (the six directions for ρ).\n", spec.name, spec.description, records.len(), failed);
+    let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
+    for r in records {
+        *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
+    }
+    let scored = records
+        .iter()
+        .filter(|r| r.position_error_mm.is_some())
+        .count();
+    let counts = ["held", "dropped", "grasped", "missed", "failed"]
+        .iter()
+        .filter_map(|k| outcomes.get(*k).map(|n| format!("{n} {k}")))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let hash = records
+        .first()
+        .map(|r| r.config_hash.as_str())
+        .unwrap_or("-");
+    let commit = option_env!("GRASPMAP_GIT_COMMIT").unwrap_or("not recorded");
+    let _ = writeln!(s, "# Sweep '{}'\n\n{}\n", spec.name, spec.description);
+    let _ = writeln!(
+        s,
+        "graspmap {}, git commit {commit}, configuration {hash}.\n",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; dropped = touched but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len());
+    let _ = writeln!(s, "![VF errors](errors.svg)\n");
     let mut classes: Vec<String> = rows.iter().map(|r| r.condition.clone()).collect();
     classes.sort();
     classes.dedup();
@@ -244,56 +289,59 @@ pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord])
         } else {
             ("", "")
         };
-        let _ = writeln!(s, "| hand | grasp |{pc} trials | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
-        let _ = writeln!(s, "|---|---|{pd}---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "| hand | grasp |{pc} scored/trials | missed | dropped | failed | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
+        let _ = writeln!(s, "|---|---|{pd}---|---|---|---|---|---|---|---|---|---|");
         for r in rows.iter().filter(|r| r.condition == c) {
-            let st = |x: &Stat| match (x.mean, x.std, x.min, x.max) {
-                (Some(m), Some(sd), Some(lo), Some(hi)) if x.n > 1 => {
-                    format!("{m:.1} ± {sd:.1} [{lo:.1}, {hi:.1}]")
-                }
-                (Some(m), _, _, _) => format!("{m:.1}"),
-                _ => "–".into(),
-            };
-            let un = if r.unmatched_human.is_empty() {
-                "–".to_string()
-            } else {
-                r.unmatched_human
-                    .iter()
-                    .map(|(k, v)| format!("{k} ×{v}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
-            let _ = writeln!(
-                s,
-                "| {} | {} {} |{} {}{} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
-                r.hand,
-                r.grasp,
-                r.grasp_label,
-                if grid {
-                    format!(" {} |", r.params)
-                } else {
-                    String::new()
-                },
-                r.trials,
-                if r.failed > 0 {
-                    format!(" ({} failed)", r.failed)
-                } else {
-                    String::new()
-                },
-                st(&r.position_error_mm),
-                st(&r.orientation_error_deg),
-                r.robot_vfs_mean,
-                r.human_vfs,
-                un,
-                r.replans_mean,
-                r.hold_rate
-                    .map(|h| format!("{:.0} %", h * 100.0))
-                    .unwrap_or("–".into())
-            );
+            let _ = writeln!(s, "{}", report_row(r, grid));
         }
         let _ = writeln!(s);
     }
     s
+}
+
+fn report_row(r: &SummaryRow, grid: bool) -> String {
+    let st = |x: &Stat| match (x.mean, x.std, x.min, x.max) {
+        (Some(m), Some(sd), Some(lo), Some(hi)) if x.n > 1 => {
+            format!("{m:.1} ± {sd:.1} [{lo:.1}, {hi:.1}]")
+        }
+        (Some(m), _, _, _) => format!("{m:.1}"),
+        _ => "– (none scored)".into(),
+    };
+    let un = if r.unmatched_human.is_empty() {
+        "–".to_string()
+    } else {
+        r.unmatched_human
+            .iter()
+            .map(|(k, v)| format!("{k} ×{v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let n = |k: &str| r.outcomes.get(k).copied().unwrap_or(0);
+    format!(
+        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
+        r.hand,
+        r.grasp,
+        r.grasp_label,
+        if grid {
+            format!(" {} |", r.params)
+        } else {
+            String::new()
+        },
+        r.scored,
+        r.trials,
+        n("missed"),
+        n("dropped"),
+        r.failed,
+        st(&r.position_error_mm),
+        st(&r.orientation_error_deg),
+        r.robot_vfs_mean,
+        r.human_vfs,
+        un,
+        r.replans_mean,
+        r.hold_rate
+            .map(|h| format!("{:.0} %", h * 100.0))
+            .unwrap_or("–".into())
+    )
 }
 
 /// `errors.svg`: 2 × 2 panels (position / orientation × first two condition classes).
@@ -404,8 +452,35 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                         continue;
                     };
                     let st = get(r);
-                    let Some(m) = st.mean else { continue };
                     let x0 = gi as f64 + 0.1 + hi as f64 * w;
+                    let xm = x0 + w * 0.45;
+                    // Every slot says how many trials it averages; an empty one says so.
+                    let label_at = |y: f64, text: String| {
+                        Text::new(text, (x0, y), ("sans-serif", 9).into_font().color(&BLACK))
+                    };
+                    let Some(m) = st.mean else {
+                        chart
+                            .draw_series(std::iter::once(label_at(
+                                ymax * 0.03,
+                                format!("0/{}", r.trials),
+                            )))
+                            .map_err(|e| Error::encode("errors.svg", e))?;
+                        chart
+                            .draw_series(std::iter::once(Cross::new(
+                                (xm, ymax * 0.01),
+                                4,
+                                c.stroke_width(2),
+                            )))
+                            .map_err(|e| Error::encode("errors.svg", e))?;
+                        continue;
+                    };
+                    let top = st.max.unwrap_or(m).max(m);
+                    chart
+                        .draw_series(std::iter::once(label_at(
+                            top + ymax * 0.045,
+                            format!("{}/{}", st.n, r.trials),
+                        )))
+                        .map_err(|e| Error::encode("errors.svg", e))?;
                     chart
                         .draw_series(std::iter::once(Rectangle::new(
                             [(x0, 0.0), (x0 + w * 0.9, m)],
@@ -413,7 +488,6 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
                         )))
                         .map_err(|e| Error::encode("errors.svg", e))?;
                     if let (Some(lo), Some(hi2)) = (st.min, st.max) {
-                        let xm = x0 + w * 0.45;
                         chart
                             .draw_series(std::iter::once(PathElement::new(
                                 vec![(xm, lo), (xm, hi2)],
@@ -453,7 +527,11 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
 pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
     let rows = summarize(records);
     write_atomic(&out.join("trials.csv"), trials_csv(records).as_bytes())?;
-    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "rows": rows });
+    let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
+    for r in records {
+        *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
+    }
+    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "outcomes": outcomes, "rows": rows });
     write_atomic(
         &out.join("summary.json"),
         crate::error::to_json_pretty(&summary, "summary.json")?.as_bytes(),

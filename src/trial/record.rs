@@ -60,6 +60,47 @@ pub struct TrialRecord {
     pub sim_time_s: f32,
     /// Physics steps.
     pub steps: u64,
+    /// What happened: held, dropped, missed (closed without touching the object), grasped
+    /// (touched, no hold test), failed.
+    pub outcome: Outcome,
+    /// Largest total hand force on the object in any step, N.
+    pub peak_object_force_n: f32,
+    /// Largest total hand force on any fixture (table, stand) in any step, N.
+    pub peak_fixture_force_n: f32,
+    /// Deepest geometric penetration of a hand link into anything, m.
+    pub max_penetration_m: f32,
+    /// How far the object moved while the hand closed, m.
+    pub object_shift_close_m: f32,
+    /// The object's largest speed while the hand closed, m/s.
+    pub object_peak_speed_close_m_s: f32,
+}
+
+/// What a trial came to, as the report counts it.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The object followed the 10 cm lift.
+    Held,
+    /// Touched, but the object did not follow the lift.
+    Dropped,
+    /// Touched; no hold test was run.
+    Grasped,
+    /// The hand closed without touching the object.
+    Missed,
+    /// Could not be run or scored.
+    Failed,
+}
+
+impl std::fmt::Display for Outcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Outcome::Held => "held",
+            Outcome::Dropped => "dropped",
+            Outcome::Grasped => "grasped",
+            Outcome::Missed => "missed",
+            Outcome::Failed => "failed",
+        })
+    }
 }
 
 /// A record's status, as written in `trials.csv` and the records (`ok` / `failed`).
@@ -94,6 +135,7 @@ impl TrialRecord {
         let mut r = match (&o.trial, &o.robot_vf, &o.comparison) {
             (Some(t), Some(robot), Some(cmp)) => {
                 let e = t.execution.as_ref();
+                let phys = &t.physics;
                 let f = &t.flags;
                 let mut flags = Vec::new();
                 for (on, n) in [
@@ -131,6 +173,29 @@ impl TrialRecord {
                     flags,
                     sim_time_s: t.sim_time_s,
                     steps: t.steps,
+                    outcome: if f.no_contact {
+                        Outcome::Missed
+                    } else {
+                        match t.hold.as_ref().map(|h| h.held) {
+                            Some(true) => Outcome::Held,
+                            Some(false) => Outcome::Dropped,
+                            None => Outcome::Grasped,
+                        }
+                    },
+                    peak_object_force_n: phys
+                        .peak_contact_force_n
+                        .get("object")
+                        .copied()
+                        .unwrap_or(0.0),
+                    peak_fixture_force_n: phys
+                        .peak_contact_force_n
+                        .iter()
+                        .filter(|(b, _)| b.as_str() != "object")
+                        .map(|(_, f)| *f)
+                        .fold(0.0, f32::max),
+                    max_penetration_m: phys.max_penetration_m.values().copied().fold(0.0, f32::max),
+                    object_shift_close_m: phys.object_displacement_close_m,
+                    object_peak_speed_close_m_s: phys.object_peak_speed_close_m_s,
                     ..TrialRecord::empty(o, hash)
                 }
             }
@@ -138,6 +203,7 @@ impl TrialRecord {
         };
         if let Status::Failed { stage, reason } = &o.status {
             r.status = RecordStatus::Failed;
+            r.outcome = Outcome::Failed;
             r.failed_stage = Some(*stage);
             r.error = Some(reason.clone());
         }
@@ -172,6 +238,12 @@ impl TrialRecord {
             flags: vec![],
             sim_time_s: 0.0,
             steps: 0,
+            outcome: Outcome::Failed,
+            peak_object_force_n: 0.0,
+            peak_fixture_force_n: 0.0,
+            max_penetration_m: 0.0,
+            object_shift_close_m: 0.0,
+            object_peak_speed_close_m_s: 0.0,
         }
     }
 

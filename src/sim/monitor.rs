@@ -1,0 +1,76 @@
+//! What the harness records about a trial's physics beyond what the robot senses: peak contact
+//! forces and penetration per touched body over the whole trial, and how the object moved while
+//! the hand closed. Read from the same Rapier contacts as everything else; never given to the
+//! controller.
+
+use super::contacts::hand_contacts_any;
+use super::world::SimWorld;
+use crate::model::HandModel;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Peaks over a trial, per touched body (`object`, `fixture0`, …).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct PhysicsRecord {
+    /// Largest total hand contact force on each body in any step, N.
+    pub peak_contact_force_n: BTreeMap<String, f32>,
+    /// Deepest geometric penetration of a hand link into each body in any step, m.
+    pub max_penetration_m: BTreeMap<String, f32>,
+    /// How far the object moved between the start and the end of closing, m.
+    pub object_displacement_close_m: f32,
+    /// The object's largest speed while the hand closed, m/s.
+    pub object_peak_speed_close_m_s: f32,
+}
+
+/// Accumulates a [`PhysicsRecord`] step by step.
+#[derive(Clone, Debug, Default)]
+pub struct Monitor {
+    /// The record so far.
+    pub record: PhysicsRecord,
+    close_start: Option<crate::math::Vec3>,
+}
+
+impl Monitor {
+    /// Observes the world after a step.
+    pub fn observe(&mut self, hand: &HandModel, w: &SimWorld) {
+        let mut force: BTreeMap<&str, f32> = BTreeMap::new();
+        let contacts = hand_contacts_any(hand, w);
+        for c in &contacts {
+            *force.entry(c.body.as_str()).or_insert(0.0) += c.force_n;
+            let d = self
+                .record
+                .max_penetration_m
+                .entry(c.body.clone())
+                .or_insert(0.0);
+            *d = d.max(c.depth_m);
+        }
+        for (b, f) in force {
+            let p = self
+                .record
+                .peak_contact_force_n
+                .entry(b.to_string())
+                .or_insert(0.0);
+            *p = p.max(f);
+        }
+    }
+
+    /// Marks the start of closing.
+    pub fn close_started(&mut self, w: &SimWorld) {
+        self.close_start = Some(w.object_pose().translation);
+    }
+
+    /// Observes a step while closing (object speed), then [`Monitor::observe`].
+    pub fn observe_closing(&mut self, hand: &HandModel, w: &SimWorld) {
+        let v = w.pw.bodies[w.object].linvel().length();
+        let r = &mut self.record;
+        r.object_peak_speed_close_m_s = r.object_peak_speed_close_m_s.max(v);
+        self.observe(hand, w);
+    }
+
+    /// Marks the end of closing.
+    pub fn close_ended(&mut self, w: &SimWorld) {
+        if let Some(p0) = self.close_start {
+            self.record.object_displacement_close_m = (w.object_pose().translation - p0).length();
+        }
+    }
+}
