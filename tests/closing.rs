@@ -227,3 +227,92 @@ fn sensing_settings_are_applied() {
     assert_eq!(ip.contact_softness.natural_frequency, 120.0);
     assert_close(ip.dt, 1.0 / 240.0, 1e-9, "dt");
 }
+
+/// Issue «Physically faithful grasps» #1: the wrist had unlimited force (3.5 kN into a stand).
+/// The arm is now a compliant, force-limited coupling with a wrist force/torque sensor.
+#[test]
+fn the_arm_carries_the_hand_and_its_wrist_sensor_reads_the_weight() {
+    let params = SimParams::default();
+    for (hand_name, tilt) in [
+        ("barrett", 0.0),
+        ("karlsruhe", 0.0),
+        ("barrett", 1.2),
+        ("karlsruhe", 1.57),
+    ] {
+        let hand = load_hand(hand_name);
+        let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+        let base = Pose::from_parts(
+            Vec3::new(0.0, 0.0, 0.5),
+            graspmap::math::Quat::from_rotation_y(tilt),
+        );
+        let pre = hand.preshapes.values().next().unwrap();
+        let mut w = SimWorld::build(
+            &hand,
+            base,
+            &hand.tree.expand(&pre.open),
+            &object("small_block"),
+            far,
+            &[(object("table"), far)],
+            &params,
+        )
+        .unwrap();
+        hold_open(&hand, &mut w, pre);
+        for _ in 0..240 {
+            w.drive_wrist(base);
+            w.step();
+        }
+        let mass: f32 = hand
+            .tree
+            .links
+            .iter()
+            .filter_map(|l| l.inertial.as_ref().map(|i| i.mass))
+            .sum();
+        let (f, _) = w.wrist_wrench();
+        assert_close(
+            f.z,
+            mass * params.gravity,
+            0.05 * mass * params.gravity,
+            hand_name,
+        );
+        assert!(f.x.abs() < 0.5 && f.y.abs() < 0.5, "{hand_name}: {f:?}");
+        let sag = w.link_pose(hand.tree.root).translation - base.translation;
+        assert!(sag.length() < 0.001, "{hand_name}: the hand sags {sag:?}");
+        let tilt = w
+            .link_pose(hand.tree.root)
+            .rotation
+            .angle_between(base.rotation);
+        assert!(tilt < 0.01, "{hand_name}: the hand tilts {tilt} rad");
+        // Commanded 5 cm into the floor (a fixture at z = 0.45 under the palm would do the
+        // same): the arm yields at its limit instead of pushing through.
+        let table = vec![(
+            object("table"),
+            Pose::from_translation(Vec3::new(0.0, 0.0, 0.40)),
+        )];
+        let mut w = SimWorld::build(
+            &hand,
+            base,
+            &hand.tree.expand(&pre.open),
+            &object("small_block"),
+            far,
+            &table,
+            &params,
+        )
+        .unwrap();
+        let mut peak: f32 = 0.0;
+        for k in 0..480 {
+            let z = 0.5 - 0.3 * (k as f32 / 240.0).min(1.0);
+            w.drive_wrist(Pose::from_parts(Vec3::new(0.0, 0.0, z), base.rotation));
+            w.step();
+            peak = peak.max(w.wrist_wrench().0.length());
+        }
+        assert!(
+            peak <= params.arm_force_limit_n * 1.8 + 1.0,
+            "{hand_name}: wrist force {peak} N past the arm's limit"
+        );
+        let depth = graspmap::sim::contacts::hand_fixture_contacts(&hand, &w)
+            .iter()
+            .map(|c| c.depth_m)
+            .fold(0.0, f32::max);
+        assert!(depth < 0.005, "{hand_name}: {depth} m into the table");
+    }
+}

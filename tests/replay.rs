@@ -39,6 +39,13 @@ fn small_sweep_logs(test: &str) -> Vec<PathBuf> {
     logs
 }
 
+/// The perfect-data Small Diameter log (its hand closes on the handle, so it has contacts).
+fn with_contacts(logs: &[PathBuf]) -> &PathBuf {
+    logs.iter()
+        .find(|l| l.to_string_lossy().contains("small_diameter__none"))
+        .expect("the small sweep has barrett/small_diameter/none")
+}
+
 fn graspmap_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_graspmap"))
         .args(args)
@@ -127,8 +134,9 @@ fn every_trial_of_a_small_sweep_replays_bit_identically_from_the_log_alone() {
 #[test]
 fn an_altered_contact_message_fails_verification_and_is_named() {
     let logs = small_sweep_logs("replay_altered");
-    let bad = logs[0].with_file_name("altered.mcap");
-    rewrite(&logs[0], &bad, |topic, _, data| {
+    let grasp = with_contacts(&logs);
+    let bad = grasp.with_file_name("altered.mcap");
+    rewrite(grasp, &bad, |topic, _, data| {
         if topic != "/contacts" {
             return data.to_vec();
         }
@@ -243,7 +251,7 @@ fn broken_and_foreign_files_are_clear_errors() {
 #[test]
 fn what_if_replay_records_the_change_and_export_works() {
     let logs = small_sweep_logs("replay_whatif");
-    let l = &logs[0];
+    let l = with_contacts(&logs);
     let d = l.parent().unwrap();
     let out = d.join("whatif.mcap");
     let (code, text, err) = graspmap_in(

@@ -294,7 +294,9 @@ fn the_report_counts_what_it_averages() {
         .count();
     for r in &rows {
         let no_contact = r[col("flags")].contains("no_contact");
-        assert_eq!(no_contact, r[outcome] == "missed", "{r:?}");
+        if r[outcome] != "arm_limit" {
+            assert_eq!(no_contact, r[outcome] == "missed", "{r:?}");
+        }
     }
     let md = std::fs::read_to_string(d.join("report.md")).unwrap();
     assert!(
@@ -302,7 +304,7 @@ fn the_report_counts_what_it_averages() {
         "{md}"
     );
     assert!(
-        md.contains("| scored/trials | missed | dropped | failed |"),
+        md.contains("| scored/trials | missed | dropped | arm limit | failed |"),
         "{md}"
     );
     let summary: serde_json::Value =

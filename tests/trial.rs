@@ -117,7 +117,10 @@ fn param_grid_sweep_names_groups_and_changes_the_physics() {
     );
     let csv = std::fs::read_to_string(a.join("trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.ends_with(",object_peak_speed_close_m_s,hand_friction"), "{header}");
+    assert!(
+        header.ends_with(",peak_wrist_torque_nm,hand_friction"),
+        "{header}"
+    );
     assert!(
         csv.lines().nth(1).unwrap().ends_with(",0.3"),
         "{}",

@@ -62,6 +62,10 @@ pub struct ControllerParams {
     pub hold_s: f32,
     /// Record a trace sample every this many steps (default: 4).
     pub trace_every: usize,
+    /// Guarded move: an approach stops when the wrist force departs from its value at the
+    /// start (the hand's weight) by more than this, N (default: 30; the arm's limit is 150).
+    /// That is how an arm-mounted hand notices a collision anywhere, sensor or not.
+    pub wrist_guard_n: f32,
 }
 
 impl Default for ControllerParams {
@@ -77,6 +81,7 @@ impl Default for ControllerParams {
             lift_speed_m_s: 0.10,
             hold_s: 0.3,
             trace_every: 4,
+            wrist_guard_n: 30.0,
         }
     }
 }
@@ -110,6 +115,7 @@ impl ControllerParams {
         range(self.lift_m, 0.0, 1.0, "lift_m", false)?;
         range(self.lift_speed_m_s, 0.0, 5.0, "lift_speed_m_s", true)?;
         range(self.hold_s, 0.0, 60.0, "hold_s", false)?;
+        range(self.wrist_guard_n, 0.0, 1000.0, "wrist_guard_n", true)?;
         if self.max_replans > 100 {
             return Err(format!(
                 "max_replans must be <= 100, got {}",
@@ -175,6 +181,11 @@ impl<'a> RobotIo<'a> {
         self.w.drive_wrist(world_t_base);
         self.w.step();
         self.record();
+    }
+    /// Wrist force/torque sensor: the force (N) and torque about the wrist (N·m) the arm
+    /// applies to the hand, world frame.
+    pub fn wrist_wrench(&self) -> (Vec3, Vec3) {
+        self.w.wrist_wrench()
     }
     /// Hand base pose as commanded.
     pub fn wrist(&self) -> Pose {
@@ -291,6 +302,10 @@ pub struct Execution {
     pub waypoints: Vec<Waypoint>,
     /// Preshape open joint values, by joint name.
     pub preshape_joints: Vec<(String, f32)>,
+    /// A guarded stop: the approach ended because the wrist force rose past
+    /// `wrist_guard_n` (time s, force departure N).
+    #[serde(default)]
+    pub wrist_stop: Option<(f32, f32)>,
 }
 
 fn palm_pose_to_base(hand: &HandModel, world_t_palm: Pose) -> Pose {
@@ -379,6 +394,9 @@ pub fn execute(
         io.step_to(palm_pose_to_base(hand, at(start)));
     }
     waypoints.push(waypoint("start", at(start), io.t()));
+    // Tare the wrist sensor on the settled hand (its weight), as a real F/T sensor is.
+    let tare = io.wrist_wrench();
+    let mut wrist_stop = None;
     let threshold = hand.tactile_threshold_n;
     let palm_pad_link = &hand.tree.link_ref(hand.pads[hand.palm_pad].link).name;
     let mut first_touch = None;
@@ -404,28 +422,47 @@ pub fn execute(
             if io.blew_up() {
                 return Err(Error::Sim("non-finite state during the approach".into()));
             }
-            if !entry.volar {
-                continue;
+            if entry.volar {
+                let touches = io.touches();
+                // The strongest touch above the tactile threshold this step; palm pad first.
+                let best = touches
+                    .iter()
+                    .filter(|c| c.force_n >= threshold)
+                    .max_by(|x, y| {
+                        (x.link == *palm_pad_link)
+                            .cmp(&(y.link == *palm_pad_link))
+                            .then(x.force_n.total_cmp(&y.force_n))
+                    });
+                if let Some(c) = best {
+                    touch = Some(Touch {
+                        t: io.t(),
+                        link: c.link.clone(),
+                        finger: c.finger.clone(),
+                        point: c.point,
+                        force_n: c.force_n,
+                        palm: c.link == *palm_pad_link,
+                    });
+                    break;
+                }
             }
-            let touches = io.touches();
-            // The strongest touch above the tactile threshold this step; palm pad first.
-            let best = touches
-                .iter()
-                .filter(|c| c.force_n >= threshold)
-                .max_by(|x, y| {
-                    (x.link == *palm_pad_link)
-                        .cmp(&(y.link == *palm_pad_link))
-                        .then(x.force_n.total_cmp(&y.force_n))
-                });
-            if let Some(c) = best {
-                touch = Some(Touch {
-                    t: io.t(),
-                    link: c.link.clone(),
-                    finger: c.finger.clone(),
-                    point: c.point,
-                    force_n: c.force_n,
-                    palm: c.link == *palm_pad_link,
-                });
+            // Guarded move: something pushes back harder than any intended touch. Volar: a touch
+            // located from the wrist wrench (where no tactile pad felt it); otherwise stop here.
+            let (f, tq) = io.wrist_wrench();
+            let (df, dtq) = (f - tare.0, tq - tare.1);
+            if df.length() > cp.wrist_guard_n {
+                if entry.volar {
+                    let p = ft_contact_point(io.wrist(), df, dtq, at(pos).translation);
+                    touch = Some(Touch {
+                        t: io.t(),
+                        link: "wrist".into(),
+                        finger: "(wrist force)".into(),
+                        point: crate::math::arr(p),
+                        force_n: df.length(),
+                        palm: false,
+                    });
+                } else {
+                    wrist_stop = Some((io.t(), df.length()));
+                }
                 break;
             }
         }
@@ -438,6 +475,9 @@ pub fn execute(
             at(pos),
             io.t(),
         ));
+        if wrist_stop.is_some() {
+            break;
+        }
         let Some(t) = touch else { break };
         if first_touch.is_none() {
             first_touch = Some(t.clone());
@@ -490,7 +530,21 @@ pub fn execute(
             .iter()
             .map(|(j, v)| (hand.tree.joint_ref(*j).name.clone(), *v))
             .collect(),
+        wrist_stop,
     })
+}
+
+/// Where a single contact force acts, from the wrist wrench it causes (tare removed): the
+/// contact pushes the hand with −`df`, so the arm's extra torque about the wrist is
+/// `(p − o) × df`; the line of action is `o + (df × dt)/|df|² + λ·df`. The point on that line
+/// nearest the palm centre stands for the contact (a wrist sensor cannot tell where along its
+/// line a force acts).
+pub fn ft_contact_point(world_t_wrist: Pose, df: Vec3, dt: Vec3, palm_centre: Vec3) -> Vec3 {
+    let o = world_t_wrist.translation;
+    let n2 = df.length_squared().max(1e-12);
+    let p0 = o + df.cross(dt) / n2;
+    let d = df / n2.sqrt();
+    p0 + d * (palm_centre - p0).dot(d)
 }
 
 /// Hold test: lift the wrist by `lift_m` and dwell; the caller measures the object.

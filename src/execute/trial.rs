@@ -332,14 +332,14 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
     let pre = human.preshape(&entry.preshape)?;
     let world_t_palm = scene.world_t_object * scene.object_t_palm;
     let base = world_t_palm * human.base_t_palm().inverse();
-    let mut w = SimWorld::build(
+    let mut w = SimWorld::build_mounted(
         human,
         base,
         &human.tree.expand(&pre.open),
-        &scene.object,
-        scene.world_t_object,
+        (&scene.object, scene.world_t_object),
         &scene.fixtures,
         sim,
+        crate::sim::Mount::Rigid,
     )?;
     hold_open(human, &mut w, pre);
     for _ in 0..(sim.settle_s / sim.dt).round() as usize {
@@ -452,6 +452,12 @@ pub fn describe(t: &Trial) -> String {
             "  palm contact on approach: {}",
             x.palm_contact_on_approach
         );
+        if let Some((t, f)) = x.wrist_stop {
+            let _ = writeln!(
+                s,
+                "  guarded stop: the wrist force rose {f:.1} N at t = {t:.2} s; the approach ended there"
+            );
+        }
     } else {
         let _ = writeln!(s, "  human reference grasp at the true object pose");
     }
@@ -525,6 +531,11 @@ pub fn describe(t: &Trial) -> String {
         "  object while closing: moved {:.1} mm, peak speed {:.3} m/s",
         ph.object_displacement_close_m * 1e3,
         ph.object_peak_speed_close_m_s
+    );
+    let _ = writeln!(
+        s,
+        "  arm: peak wrist force {:.1} N, torque {:.2} N·m",
+        ph.peak_wrist_force_n, ph.peak_wrist_torque_nm
     );
     if let Some(h) = &t.hold {
         let _ = writeln!(

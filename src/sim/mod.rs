@@ -8,4 +8,4 @@ pub mod params;
 pub mod world;
 
 pub use params::SimParams;
-pub use world::SimWorld;
+pub use world::{Mount, SimWorld};

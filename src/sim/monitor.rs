@@ -20,6 +20,12 @@ pub struct PhysicsRecord {
     pub object_displacement_close_m: f32,
     /// The object's largest speed while the hand closed, m/s.
     pub object_peak_speed_close_m_s: f32,
+    /// Largest wrist force the arm applied (wrist force/torque sensor), N.
+    #[serde(default)]
+    pub peak_wrist_force_n: f32,
+    /// Largest wrist torque the arm applied, N·m.
+    #[serde(default)]
+    pub peak_wrist_torque_nm: f32,
 }
 
 /// Accumulates a [`PhysicsRecord`] step by step.
@@ -33,6 +39,10 @@ pub struct Monitor {
 impl Monitor {
     /// Observes the world after a step.
     pub fn observe(&mut self, hand: &HandModel, w: &SimWorld) {
+        let (f, t) = w.wrist_wrench();
+        let r = &mut self.record;
+        r.peak_wrist_force_n = r.peak_wrist_force_n.max(f.length());
+        r.peak_wrist_torque_nm = r.peak_wrist_torque_nm.max(t.length());
         let mut force: BTreeMap<&str, f32> = BTreeMap::new();
         let contacts = hand_contacts_any(hand, w);
         for c in &contacts {

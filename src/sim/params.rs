@@ -29,6 +29,18 @@ pub struct SimParams {
     pub close_timeout_s: f32,
     /// Time to settle the preshape before anything moves, s (default: 0.05).
     pub settle_s: f32,
+    /// The arm: the wrist follows its command through a compliant coupling whose force is
+    /// limited to this, N (default: 150, a KUKA LWR-class arm at the wrist).
+    pub arm_force_limit_n: f32,
+    /// ... and whose torque is limited to this, N·m (default: 15).
+    pub arm_torque_limit_nm: f32,
+    /// Translational stiffness of the coupling, N/m (default: 5000, the stiff end of an LWR's
+    /// Cartesian impedance).
+    pub arm_stiffness_n_m: f32,
+    /// Rotational stiffness of the coupling, N·m/rad (default: 300).
+    pub arm_rot_stiffness_nm_rad: f32,
+    /// Damping ratio of the coupling, from the hand's mass (default: 1, critical).
+    pub arm_damping_ratio: f32,
 }
 
 impl Default for SimParams {
@@ -44,6 +56,11 @@ impl Default for SimParams {
             stall_dwell_s: 0.05,
             close_timeout_s: 3.0,
             settle_s: 0.05,
+            arm_force_limit_n: 150.0,
+            arm_torque_limit_nm: 15.0,
+            arm_stiffness_n_m: 5000.0,
+            arm_rot_stiffness_nm_rad: 300.0,
+            arm_damping_ratio: 1.0,
         }
     }
 }
@@ -64,6 +81,11 @@ impl SimParams {
         pos(self.stall_velocity, "stall_velocity")?;
         pos(self.stall_dwell_s, "stall_dwell_s")?;
         pos(self.close_timeout_s, "close_timeout_s")?;
+        pos(self.arm_force_limit_n, "arm_force_limit_n")?;
+        pos(self.arm_torque_limit_nm, "arm_torque_limit_nm")?;
+        pos(self.arm_stiffness_n_m, "arm_stiffness_n_m")?;
+        pos(self.arm_rot_stiffness_nm_rad, "arm_rot_stiffness_nm_rad")?;
+        pos(self.arm_damping_ratio, "arm_damping_ratio")?;
         if !(self.gravity.is_finite()
             && self.hand_friction.is_finite()
             && self.hand_friction >= 0.0

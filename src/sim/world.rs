@@ -67,6 +67,8 @@ pub struct HandRig {
     pub joint: Vec<Option<MultibodyJointHandle>>,
     /// Pose of the hand base (root link) in the wrist body frame (identity: they coincide).
     pub wrist_t_base: Pose,
+    /// The arm's compliant, force-limited coupling between the wrist and the hand root.
+    pub arm: ImpulseJointHandle,
 }
 
 /// One trial's physics state: the world plus the handles into it.
@@ -150,10 +152,20 @@ fn body_mass_properties(tree: &KinematicTree, members: &[(LinkId, Pose)]) -> Mas
     total
 }
 
+/// What carries the hand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mount {
+    /// A robot arm: compliant and force/torque-limited (`SimParams::arm_*`).
+    Arm,
+    /// A rigid placement (the human reference grasps: a pose reconstructed from a photo, not
+    /// a controller).
+    Rigid,
+}
+
 impl SimWorld {
     /// Builds the world: fixtures at their poses, the object at `world_t_object` (its TRUE
-    /// pose), and the hand with its base at `world_t_base` and joints at `q_open` (one value
-    /// per joint of the hand tree; mimic joints must already follow their leaders).
+    /// pose), and the hand on the arm with its base at `world_t_base` and joints at `q_open`
+    /// (one value per joint of the hand tree; mimic joints must already follow their leaders).
     pub fn build(
         hand: &HandModel,
         world_t_base: Pose,
@@ -162,6 +174,20 @@ impl SimWorld {
         world_t_object: Pose,
         fixtures: &[(ObjectModel, Pose)],
         params: &SimParams,
+    ) -> Result<SimWorld> {
+        let (o, f) = ((object, world_t_object), fixtures);
+        SimWorld::build_mounted(hand, world_t_base, q_open, o, f, params, Mount::Arm)
+    }
+
+    /// [`SimWorld::build`] with the hand carried by `mount`.
+    pub fn build_mounted(
+        hand: &HandModel,
+        world_t_base: Pose,
+        q_open: &[f32],
+        (object, world_t_object): (&ObjectModel, Pose),
+        fixtures: &[(ObjectModel, Pose)],
+        params: &SimParams,
+        mount: Mount,
     ) -> Result<SimWorld> {
         params.validate().map_err(Error::Usage)?;
         let mut pw = PhysicsWorld::new();
@@ -213,7 +239,7 @@ impl SimWorld {
             pw.insert_collider(c, Some(object_body));
         }
 
-        let hand_rig = build_hand(&mut pw, hand, world_t_base, q_open, params)?;
+        let hand_rig = build_hand(&mut pw, hand, world_t_base, q_open, params, mount)?;
         Ok(SimWorld {
             pw,
             hand: hand_rig,
@@ -308,6 +334,31 @@ impl SimWorld {
         }
     }
 
+    /// The wrist force/torque sensor: the wrench the arm applies to the hand, world frame
+    /// (force N, torque N·m about the wrist), read from the coupling's motor impulses.
+    pub fn wrist_wrench(&self) -> (Vec3, Vec3) {
+        let Some(j) = self.pw.impulse_joints.get(self.hand.arm) else {
+            return (Vec3::ZERO, Vec3::ZERO);
+        };
+        // Joint motor impulses are written back per solver substep (rapier 0.36 substeps
+        // num_solver_iterations times per step; measured: impulse·n/dt = the hand's weight),
+        // and act on the hand with the opposite sign.
+        let ip = &self.pw.integration_parameters;
+        let per_s = -(ip.num_solver_iterations as f32) / ip.dt;
+        let rot = self.pw.bodies[self.hand.wrist].position().rotation;
+        let (f, t) = if j.data.locked_axes.is_empty() {
+            let m = &j.data.motors;
+            (
+                Vec3::new(m[0].impulse, m[1].impulse, m[2].impulse),
+                Vec3::new(m[3].impulse, m[4].impulse, m[5].impulse),
+            )
+        } else {
+            let i = &j.impulses;
+            (Vec3::new(i[0], i[1], i[2]), Vec3::new(i[3], i[4], i[5]))
+        };
+        (rot * f * per_s, rot * t * per_s)
+    }
+
     /// Current world pose of the hand base as commanded through the wrist.
     pub fn wrist_pose(&self) -> Pose {
         *self.pw.bodies[self.hand.wrist].position() * self.hand.wrist_t_base
@@ -345,6 +396,7 @@ fn build_hand(
     world_t_base: Pose,
     q_open: &[f32],
     params: &SimParams,
+    mount: Mount,
 ) -> Result<HandRig> {
     let tree = &hand.tree;
     let n = tree.links.len();
@@ -400,7 +452,10 @@ fn build_hand(
         .map(|l| handles[body_link[l].0].expect("every body link has a body"))
         .collect();
     let root = link_body[tree.root.0];
-    pw.insert_impulse_joint(wrist, root, FixedJointBuilder::new().build());
+    let arm = match mount {
+        Mount::Arm => insert_arm(pw, wrist, root, tree, world_t_base, q_open, params),
+        Mount::Rigid => pw.insert_impulse_joint(wrist, root, FixedJointBuilder::new().build()),
+    };
 
     let mut joint_h = vec![None; tree.joints.len()];
     for (ji, j) in tree.joints.iter().enumerate() {
@@ -483,5 +538,101 @@ fn build_hand(
         body_t_link,
         joint: joint_h,
         wrist_t_base: Pose::IDENTITY,
+        arm,
     })
+}
+
+/// The arm as seen from the hand: a 6-DoF coupling from the commanded wrist pose (kinematic
+/// body) to the hand root, each axis a force-based spring-damper motor whose force (torque) is
+/// clamped at the arm's limit. Like an impedance-controlled arm, it yields instead of pushing
+/// through: the hand cannot be pressed against anything harder than the limit. Like such an arm
+/// it compensates its known payload: the springs' rest points are offset by the hand's weight
+/// and gravity torque (at the preshape, in the trial's constant wrist orientation), so the hand
+/// does not sag.
+fn insert_arm(
+    pw: &mut PhysicsWorld,
+    wrist: RigidBodyHandle,
+    root: RigidBodyHandle,
+    tree: &KinematicTree,
+    world_t_base: Pose,
+    q_open: &[f32],
+    params: &SimParams,
+) -> ImpulseJointHandle {
+    let poses = tree.forward_kinematics(q_open, world_t_base);
+    let (mut mass, mut moment) = (0.0f32, Vec3::ZERO);
+    for (l, p) in tree.links.iter().zip(&poses) {
+        if let Some(i) = &l.inertial {
+            mass += i.mass;
+            moment += (*p * i.origin).translation * i.mass;
+        }
+    }
+    let com = if mass > 0.0 {
+        moment / mass
+    } else {
+        world_t_base.translation
+    };
+    let weight = Vec3::new(0.0, 0.0, mass * params.gravity);
+    // What the arm must apply to hold the hand still, in the wrist frame.
+    let inv = world_t_base.rotation.inverse();
+    let f_hold = inv * weight;
+    let t_hold = inv * (com - world_t_base.translation).cross(weight);
+    let zeta = params.arm_damping_ratio;
+    let (k, kr) = (params.arm_stiffness_n_m, params.arm_rot_stiffness_nm_rad);
+    // Rotational inertia about the wrist: the hand's mass at about 10 cm.
+    let mut j = GenericJointBuilder::new(JointAxesMask::empty()).build();
+    let mass = mass.max(0.1);
+    let inertia = mass * 0.01;
+    let (c, cr) = (
+        2.0 * zeta * (k * mass).sqrt(),
+        2.0 * zeta * (kr * inertia).sqrt(),
+    );
+    for (ax, stiff, damp, limit, rest) in [
+        (
+            JointAxis::LinX,
+            k,
+            c,
+            params.arm_force_limit_n,
+            f_hold.x / k,
+        ),
+        (
+            JointAxis::LinY,
+            k,
+            c,
+            params.arm_force_limit_n,
+            f_hold.y / k,
+        ),
+        (
+            JointAxis::LinZ,
+            k,
+            c,
+            params.arm_force_limit_n,
+            f_hold.z / k,
+        ),
+        (
+            JointAxis::AngX,
+            kr,
+            cr,
+            params.arm_torque_limit_nm,
+            t_hold.x / kr,
+        ),
+        (
+            JointAxis::AngY,
+            kr,
+            cr,
+            params.arm_torque_limit_nm,
+            t_hold.y / kr,
+        ),
+        (
+            JointAxis::AngZ,
+            kr,
+            cr,
+            params.arm_torque_limit_nm,
+            t_hold.z / kr,
+        ),
+    ] {
+        j.set_motor_model(ax, MotorModel::ForceBased);
+        j.set_motor(ax, rest, 0.0, stiff, damp);
+        j.set_motor_max_force(ax, limit);
+    }
+    pw.insert_impulse_joint(wrist, root, j)
 }

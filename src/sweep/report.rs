@@ -177,7 +177,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm");
     for g in &grid {
         s.push(',');
         s.push_str(g);
@@ -231,13 +231,15 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         );
         let _ = write!(
             s,
-            ",{},{:.3},{:.3},{:.3},{:.3},{:.4}",
+            ",{},{:.3},{:.3},{:.3},{:.3},{:.4},{:.3},{:.3}",
             r.outcome,
             r.peak_object_force_n,
             r.peak_fixture_force_n,
             r.max_penetration_m * 1e3,
             r.object_shift_close_m * 1e3,
-            r.object_peak_speed_close_m_s
+            r.object_peak_speed_close_m_s,
+            r.peak_wrist_force_n,
+            r.peak_wrist_torque_nm
         );
         for g in &grid {
             let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();
@@ -260,11 +262,18 @@ pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord])
         .iter()
         .filter(|r| r.position_error_mm.is_some())
         .count();
-    let counts = ["held", "dropped", "grasped", "missed", "failed"]
-        .iter()
-        .filter_map(|k| outcomes.get(*k).map(|n| format!("{n} {k}")))
-        .collect::<Vec<_>>()
-        .join(", ");
+    let counts = [
+        "held",
+        "dropped",
+        "grasped",
+        "missed",
+        "arm_limit",
+        "failed",
+    ]
+    .iter()
+    .filter_map(|k| outcomes.get(*k).map(|n| format!("{n} {k}")))
+    .collect::<Vec<_>>()
+    .join(", ");
     let hash = records
         .first()
         .map(|r| r.config_hash.as_str())
@@ -289,8 +298,11 @@ pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord])
         } else {
             ("", "")
         };
-        let _ = writeln!(s, "| hand | grasp |{pc} scored/trials | missed | dropped | failed | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
-        let _ = writeln!(s, "|---|---|{pd}---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "| hand | grasp |{pc} scored/trials | missed | dropped | arm limit | failed | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
+        let _ = writeln!(
+            s,
+            "|---|---|{pd}---|---|---|---|---|---|---|---|---|---|---|"
+        );
         for r in rows.iter().filter(|r| r.condition == c) {
             let _ = writeln!(s, "{}", report_row(r, grid));
         }
@@ -318,7 +330,7 @@ fn report_row(r: &SummaryRow, grid: bool) -> String {
     };
     let n = |k: &str| r.outcomes.get(k).copied().unwrap_or(0);
     format!(
-        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
+        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
         r.hand,
         r.grasp,
         r.grasp_label,
@@ -331,6 +343,7 @@ fn report_row(r: &SummaryRow, grid: bool) -> String {
         r.trials,
         n("missed"),
         n("dropped"),
+        n("arm_limit"),
         r.failed,
         st(&r.position_error_mm),
         st(&r.orientation_error_deg),

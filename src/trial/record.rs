@@ -73,6 +73,10 @@ pub struct TrialRecord {
     pub object_shift_close_m: f32,
     /// The object's largest speed while the hand closed, m/s.
     pub object_peak_speed_close_m_s: f32,
+    /// Largest wrist force the arm applied, N.
+    pub peak_wrist_force_n: f32,
+    /// Largest wrist torque the arm applied, N·m.
+    pub peak_wrist_torque_nm: f32,
 }
 
 /// What a trial came to, as the report counts it.
@@ -87,6 +91,8 @@ pub enum Outcome {
     Grasped,
     /// The hand closed without touching the object.
     Missed,
+    /// The arm reached its force or torque limit (it yielded instead of pushing through).
+    ArmLimit,
     /// Could not be run or scored.
     Failed,
 }
@@ -98,6 +104,7 @@ impl std::fmt::Display for Outcome {
             Outcome::Dropped => "dropped",
             Outcome::Grasped => "grasped",
             Outcome::Missed => "missed",
+            Outcome::ArmLimit => "arm_limit",
             Outcome::Failed => "failed",
         })
     }
@@ -173,7 +180,11 @@ impl TrialRecord {
                     flags,
                     sim_time_s: t.sim_time_s,
                     steps: t.steps,
-                    outcome: if f.no_contact {
+                    outcome: if phys.peak_wrist_force_n >= 0.99 * o.params.sim.arm_force_limit_n
+                        || phys.peak_wrist_torque_nm >= 0.99 * o.params.sim.arm_torque_limit_nm
+                    {
+                        Outcome::ArmLimit
+                    } else if f.no_contact {
                         Outcome::Missed
                     } else {
                         match t.hold.as_ref().map(|h| h.held) {
@@ -196,6 +207,8 @@ impl TrialRecord {
                     max_penetration_m: phys.max_penetration_m.values().copied().fold(0.0, f32::max),
                     object_shift_close_m: phys.object_displacement_close_m,
                     object_peak_speed_close_m_s: phys.object_peak_speed_close_m_s,
+                    peak_wrist_force_n: phys.peak_wrist_force_n,
+                    peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
                     ..TrialRecord::empty(o, hash)
                 }
             }
@@ -244,6 +257,8 @@ impl TrialRecord {
             max_penetration_m: 0.0,
             object_shift_close_m: 0.0,
             object_peak_speed_close_m_s: 0.0,
+            peak_wrist_force_n: 0.0,
+            peak_wrist_torque_nm: 0.0,
         }
     }
 
