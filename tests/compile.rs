@@ -244,3 +244,24 @@ fn preshape_target_that_breaks_a_mimic_limit_is_rejected() {
     );
     assert!(e.contains("mimic joint 'middle_dip'"), "{e}");
 }
+
+/// Issue «Physically faithful grasps» #9: the ball started 5.4 mm inside its solid stand. A
+/// scene whose object starts inside a fixture is now an error naming the fixture and depth.
+#[test]
+fn scene_whose_object_starts_inside_a_fixture_is_rejected() {
+    let d = setup("scene_in_fixture");
+    let text = std::fs::read_to_string(repo().join("scenes/power_sphere.json"))
+        .unwrap()
+        .replace("../objects/", &format!("{}/objects/", repo().display()));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let mut sunk = v.clone();
+    sunk["object"]["pose"]["xyz"][2] = serde_json::json!(0.02464);
+    let p = write(&d, "sunk.json", &sunk.to_string());
+    let e = Scene::load(&p).unwrap_err().to_string();
+    assert!(
+        e.contains("sunk.json") && e.contains("fixtures[1]") && e.contains("ball_stand.urdf"),
+        "{e}"
+    );
+    let ok = write(&d, "ok.json", &v.to_string());
+    Scene::load(&ok).unwrap_or_else(|e| panic!("{e}"));
+}

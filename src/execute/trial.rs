@@ -285,7 +285,9 @@ fn run_trial_inner(
         &scene.fixtures,
         sim,
     )?;
+    let start_penetration_m = w.hand_penetration();
     let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
+    io.monitor.record.start_penetration_m = start_penetration_m;
     let mut exec = execute(hand, &task, &mut io, sim, cp)?;
     let mut trace = std::mem::take(&mut io.trace);
     let mut monitor = std::mem::take(&mut io.monitor);
@@ -341,6 +343,7 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         sim,
         crate::sim::Mount::Rigid,
     )?;
+    let start_penetration_m = w.hand_penetration();
     hold_open(human, &mut w, pre);
     for _ in 0..(sim.settle_s / sim.dt).round() as usize {
         w.drive_wrist(base);
@@ -348,6 +351,7 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
     }
     let mut self_contact = false;
     let mut monitor = crate::sim::monitor::Monitor::default();
+    monitor.record.start_penetration_m = start_penetration_m;
     monitor.close_started(&w);
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
         self_contact |= hand_self_contacts(w) > 0;
@@ -537,6 +541,13 @@ pub fn describe(t: &Trial) -> String {
         "  arm: peak wrist force {:.1} N, torque {:.2} N·m",
         ph.peak_wrist_force_n, ph.peak_wrist_torque_nm
     );
+    if ph.start_penetration_m > crate::model::scene::START_PENETRATION_TOL_M {
+        let _ = writeln!(
+            s,
+            "  WARNING: the hand started {:.1} mm inside the object or a fixture",
+            ph.start_penetration_m * 1e3
+        );
+    }
     if let Some(h) = &t.hold {
         let _ = writeln!(
             s,

@@ -83,6 +83,9 @@ struct RawScene {
     camera: Camera,
 }
 
+/// How deep an object may start inside a fixture (or a hand inside either), m.
+pub const START_PENETRATION_TOL_M: f32 = 5e-4;
+
 /// A compiled scene. The true object pose lives here; the robot side never sees this type
 /// (it receives a believed pose only).
 #[derive(Clone, Debug)]
@@ -212,6 +215,30 @@ impl Scene {
                 "camera",
                 "needs finite position/look_at/up, 0 < fov_deg < 180 and a non-empty image size",
             ));
+        }
+        // A scene starts at rest: the object may touch its fixtures but not overlap them.
+        for (i, (f, fpose)) in fixtures.iter().enumerate() {
+            let deepest = object
+                .shapes
+                .iter()
+                .flat_map(|a| {
+                    f.shapes
+                        .iter()
+                        .map(move |b| super::urdf::penetration(a, world_t_object, b, *fpose))
+                })
+                .fold(0.0f32, f32::max);
+            if deepest > START_PENETRATION_TOL_M {
+                return Err(Error::invalid(
+                    path,
+                    format!("fixtures[{i}]"),
+                    format!(
+                        "the object starts {:.1} mm inside {} (at most {:.1} mm allowed): move it so the scene starts at rest",
+                        deepest * 1e3,
+                        f.path.display(),
+                        START_PENETRATION_TOL_M * 1e3
+                    ),
+                ));
+            }
         }
         Ok(Scene {
             path: path.to_path_buf(),

@@ -603,3 +603,35 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         parent_joint,
     })
 }
+
+/// The collision shape of a primitive and the fix-up pose that maps it into the URDF
+/// convention (URDF cylinders run along z, Rapier's along y).
+pub fn shape_of(g: &Geometry) -> (rapier3d::geometry::SharedShape, Pose) {
+    use rapier3d::geometry::SharedShape;
+    match *g {
+        Geometry::Box { size } => (
+            SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
+            Pose::IDENTITY,
+        ),
+        Geometry::Cylinder { radius, length } => (
+            SharedShape::cylinder(length / 2.0, radius),
+            Pose::from_rotation(crate::math::rotation_arc(
+                crate::math::Vec3::Y,
+                crate::math::Vec3::Z,
+            )),
+        ),
+        Geometry::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
+    }
+}
+
+/// Penetration depth of two primitives placed in the world (0 when apart), m.
+pub fn penetration(a: &Shape, world_t_a: Pose, b: &Shape, world_t_b: Pose) -> f32 {
+    let (sa, fa) = shape_of(&a.geometry);
+    let (sb, fb) = shape_of(&b.geometry);
+    let (pa, pb) = (world_t_a * a.origin * fa, world_t_b * b.origin * fb);
+    rapier3d::parry::query::contact(&pa, sa.as_ref(), &pb, sb.as_ref(), 0.0)
+        .ok()
+        .flatten()
+        .map(|c| (-c.dist).max(0.0))
+        .unwrap_or(0.0)
+}

@@ -20,6 +20,10 @@ pub struct PhysicsRecord {
     pub object_displacement_close_m: f32,
     /// The object's largest speed while the hand closed, m/s.
     pub object_peak_speed_close_m_s: f32,
+    /// How deep the hand started inside the object or a fixture, m (should be 0: a start pose
+    /// must be clear).
+    #[serde(default)]
+    pub start_penetration_m: f32,
     /// Largest wrist force the arm applied (wrist force/torque sensor), N.
     #[serde(default)]
     pub peak_wrist_force_n: f32,

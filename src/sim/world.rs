@@ -88,20 +88,7 @@ pub struct SimWorld {
     pub blown_up: bool,
 }
 
-pub(crate) fn shape_of(g: &Geometry) -> (SharedShape, Pose) {
-    match *g {
-        Geometry::Box { size } => (
-            SharedShape::cuboid(size.x / 2.0, size.y / 2.0, size.z / 2.0),
-            Pose::IDENTITY,
-        ),
-        // URDF cylinders run along z, Rapier's along y.
-        Geometry::Cylinder { radius, length } => (
-            SharedShape::cylinder(length / 2.0, radius),
-            Pose::from_rotation(rotation_arc(Vec3::Y, Vec3::Z)),
-        ),
-        Geometry::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
-    }
-}
+pub use crate::model::urdf::shape_of;
 
 /// Volume of a primitive, m³ (used to spread a link's mass over its shapes).
 pub fn volume(g: &Geometry) -> f32 {
@@ -362,6 +349,41 @@ impl SimWorld {
     /// Current world pose of the hand base as commanded through the wrist.
     pub fn wrist_pose(&self) -> Pose {
         *self.pw.bodies[self.hand.wrist].position() * self.hand.wrist_t_base
+    }
+
+    /// Deepest overlap of a hand collider with the object or a fixture, m, by geometric query
+    /// at the current poses (a trial's start pose must be clear: `scene::START_PENETRATION_TOL_M`).
+    pub fn hand_penetration(&self) -> f32 {
+        let cols: Vec<(&Collider, Option<ColliderTag>)> = self
+            .pw
+            .colliders
+            .iter()
+            .map(|(_, c)| (c, ColliderTag::decode(c.user_data)))
+            .collect();
+        let mut deepest: f32 = 0.0;
+        for (h, th) in &cols {
+            if !matches!(th, Some(ColliderTag::Hand(_))) {
+                continue;
+            }
+            for (o, to) in &cols {
+                if matches!(to, Some(ColliderTag::Hand(_)) | None) {
+                    continue;
+                }
+                let d = rapier3d::parry::query::contact(
+                    h.position(),
+                    h.shape(),
+                    o.position(),
+                    o.shape(),
+                    0.0,
+                )
+                .ok()
+                .flatten()
+                .map(|c| (-c.dist).max(0.0))
+                .unwrap_or(0.0);
+                deepest = deepest.max(d);
+            }
+        }
+        deepest
     }
 
     /// True when any body has a non-finite pose (a physics blow-up).

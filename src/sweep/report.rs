@@ -177,7 +177,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm");
     for g in &grid {
         s.push(',');
         s.push_str(g);
@@ -231,7 +231,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         );
         let _ = write!(
             s,
-            ",{},{:.3},{:.3},{:.3},{:.3},{:.4},{:.3},{:.3}",
+            ",{},{:.3},{:.3},{:.3},{:.3},{:.4},{:.3},{:.3},{:.3}",
             r.outcome,
             r.peak_object_force_n,
             r.peak_fixture_force_n,
@@ -239,7 +239,8 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             r.object_shift_close_m * 1e3,
             r.object_peak_speed_close_m_s,
             r.peak_wrist_force_n,
-            r.peak_wrist_torque_nm
+            r.peak_wrist_torque_nm,
+            r.start_penetration_m * 1e3
         );
         for g in &grid {
             let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();

@@ -77,6 +77,8 @@ pub struct TrialRecord {
     pub peak_wrist_force_n: f32,
     /// Largest wrist torque the arm applied, N·m.
     pub peak_wrist_torque_nm: f32,
+    /// How deep the hand started inside the object or a fixture, m (a start pose must be clear).
+    pub start_penetration_m: f32,
 }
 
 /// What a trial came to, as the report counts it.
@@ -209,6 +211,7 @@ impl TrialRecord {
                     object_peak_speed_close_m_s: phys.object_peak_speed_close_m_s,
                     peak_wrist_force_n: phys.peak_wrist_force_n,
                     peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
+                    start_penetration_m: phys.start_penetration_m,
                     ..TrialRecord::empty(o, hash)
                 }
             }
@@ -259,6 +262,7 @@ impl TrialRecord {
             object_peak_speed_close_m_s: 0.0,
             peak_wrist_force_n: 0.0,
             peak_wrist_torque_nm: 0.0,
+            start_penetration_m: 0.0,
         }
     }
 

@@ -34,7 +34,7 @@ pub fn render(hand: &HandModel, q: &[f32], view: &View) -> GrayImage {
     let mut prims = Vec::new();
     for (i, l) in tree.links.iter().enumerate() {
         for s in &l.collisions {
-            let (shape, fix) = crate::sim::world::shape_of(&s.geometry);
+            let (shape, fix) = crate::model::urdf::shape_of(&s.geometry);
             let pose = poses[i] * s.origin * fix;
             let (lo, hi) = crate::model::object::shape_bounds(s);
             let radius = (hi - lo).length() / 2.0;
