@@ -199,6 +199,22 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Convergence study: every trial of a sweep (default: the embedded default sweep) at its
+    /// parameters, dt/2, dt/4 and 2x solver iterations; prints which trials keep their outcome
+    /// class (outcome, fingers in contact, VF counts) with VF errors within 3 mm / 5 deg.
+    Converge {
+        /// Sweep spec (default: the embedded sweeps/default.json).
+        spec: Option<PathBuf>,
+        /// Also write the table (Markdown) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Scenes folder.
+        #[arg(long, default_value = "scenes")]
+        scenes_dir: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Print speed figures (VF evaluation, closing trials). Build with --release.
     Bench {
         /// Objects folder.

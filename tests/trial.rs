@@ -298,3 +298,44 @@ fn vision_results_regenerate_byte_identically() {
         );
     }
 }
+
+/// Issue «Physically faithful grasps» #4: the study that decides whether the defaults are
+/// converged runs every trial at dt, dt/2, dt/4 and 2x iterations through the trial door.
+#[test]
+fn convergence_study_compares_each_trial_across_settings() {
+    use graspmap::sweep::convergence::{settings, study};
+    let s = settings(Params::default());
+    let dts: Vec<f32> = s.iter().map(|x| x.params.sim.dt).collect();
+    let d0 = Params::default().sim.dt;
+    assert_eq!(dts, vec![d0, d0 / 2.0, d0 / 4.0, d0]);
+    assert_eq!(
+        s[3].params.sim.solver_iterations,
+        2 * Params::default().sim.solver_iterations
+    );
+    let text = serde_json::json!({
+        "version": 1, "name": "conv", "hands": ["barrett"], "scenes": ["small_diameter"],
+        "include_no_error": true, "hold_test": false
+    })
+    .to_string();
+    let spec = SweepSpec::parse(&text, Path::new("conv.json")).unwrap();
+    let models = Models::load(
+        &repo().join("hands"),
+        &repo().join("scenes"),
+        &spec.hands,
+        &spec.scenes,
+    )
+    .unwrap();
+    let st = study(&models, &spec).unwrap();
+    assert_eq!(st.rows.len(), 1);
+    let r = &st.rows[0];
+    assert_eq!(r.classes.len(), 4);
+    assert_eq!(r.same_class, r.classes.iter().all(|c| *c == r.classes[0]));
+    // The defaults' row is the sweep's own trial.
+    let o = graspmap::trial::run(&models, &spec.trials()[0], &Params::default()).unwrap();
+    assert_eq!(r.position_mm[0], o.comparison.unwrap().position_error_mm);
+    let md = st.markdown();
+    assert!(
+        md.contains("| barrett/small_diameter/none/r0 |") && md.contains("dt/4"),
+        "{md}"
+    );
+}

@@ -47,6 +47,12 @@ pub fn run(cli: Cli) -> Result<i32> {
             against,
             json,
         } => models::vf(contacts, against.as_deref(), *json),
+        Command::Converge {
+            spec,
+            out,
+            scenes_dir,
+            threads,
+        } => trials::converge(hands, spec.as_deref(), out.as_deref(), scenes_dir, *threads),
         Command::Bench { objects_dir } => {
             crate::bench::run(hands, objects_dir)?;
             Ok(0)

@@ -257,3 +257,37 @@ pub(super) fn merge(shards: &[PathBuf], out: &Path) -> Result<i32> {
     );
     Ok(0)
 }
+
+/// `converge [SPEC]`: exit 1 unless every trial converged.
+pub(super) fn converge(
+    hands_dir: &Path,
+    spec: Option<&Path>,
+    out: Option<&Path>,
+    scenes_dir: &Path,
+    threads: usize,
+) -> Result<i32> {
+    let spec = match spec {
+        Some(p) => crate::sweep::SweepSpec::load(p)?,
+        None => crate::sweep::SweepSpec::default_spec(),
+    };
+    let models = Models::load(hands_dir, scenes_dir, &spec.hands, &spec.scenes)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Usage(format!("thread pool: {e}")))?;
+    let t0 = std::time::Instant::now();
+    let study = pool.install(|| crate::sweep::convergence::study(&models, &spec))?;
+    let md = study.markdown();
+    print!("{md}");
+    if let Some(o) = out {
+        crate::error::write_atomic(o, md.as_bytes())?;
+        println!("wrote {}", o.display());
+    }
+    let (c, n) = study.converged();
+    println!(
+        "converge '{}': {c} of {n} trials converged, {:.1} s wall",
+        spec.name,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok((c < n) as i32)
+}

@@ -1,6 +1,7 @@
 //! Sweeps (SPEC §5): specs → planned trials → rayon over trials → per-trial records and logs →
 //! report (`trials.csv`, `summary.json`, `report.md`, `errors.svg`).
 
+pub mod convergence;
 pub mod report;
 pub mod run;
 pub mod spec;
