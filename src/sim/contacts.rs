@@ -49,14 +49,8 @@ fn body_name(t: ColliderTag) -> String {
     }
 }
 
-/// Geometric penetration depth of two colliders at their current poses, m (0 when apart).
 fn penetration(w: &SimWorld, c1: ColliderHandle, c2: ColliderHandle) -> f32 {
-    let (a, b) = (&w.pw.colliders[c1], &w.pw.colliders[c2]);
-    rapier3d::parry::query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
-        .ok()
-        .flatten()
-        .map(|c| (-c.dist).max(0.0))
-        .unwrap_or(0.0)
+    super::world::collider_penetration(&w.pw.colliders[c1], &w.pw.colliders[c2])
 }
 
 /// Merges points closer than [`MERGE_RADIUS_M`]: force summed, point and normal

@@ -369,18 +369,7 @@ impl SimWorld {
                 if matches!(to, Some(ColliderTag::Hand(_)) | None) {
                     continue;
                 }
-                let d = rapier3d::parry::query::contact(
-                    h.position(),
-                    h.shape(),
-                    o.position(),
-                    o.shape(),
-                    0.0,
-                )
-                .ok()
-                .flatten()
-                .map(|c| (-c.dist).max(0.0))
-                .unwrap_or(0.0);
-                deepest = deepest.max(d);
+                deepest = deepest.max(collider_penetration(h, o));
             }
         }
         deepest
@@ -393,6 +382,15 @@ impl SimWorld {
             .iter()
             .any(|(_, b)| !b.position().is_finite() || !b.linvel().is_finite())
     }
+}
+
+/// Geometric penetration depth of two colliders at their current poses, m (0 when apart).
+pub fn collider_penetration(a: &Collider, b: &Collider) -> f32 {
+    rapier3d::parry::query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
+        .ok()
+        .flatten()
+        .map(|c| (-c.dist).max(0.0))
+        .unwrap_or(0.0)
 }
 
 fn axis_index(j: &GenericJoint) -> usize {
