@@ -369,3 +369,45 @@ fn list_names_hands_preshapes_and_scenes() {
         assert!(out.contains(want), "{want}: {out}");
     }
 }
+
+/// Issue «Physically faithful grasps» #9: scenes started in penetration. `validate` of a scene
+/// now checks every robot hand's start pose against the object and fixtures.
+#[test]
+fn validate_scene_reports_a_start_pose_in_collision() {
+    let (code, out, err) = graspmap(&["validate", "scenes/large_diameter.json"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("start pose of barrett: clear")
+            && out.contains("start pose of karlsruhe: clear"),
+        "{out}"
+    );
+    // A slab where the Barrett's start pose is: the scene still loads (the object is clear of
+    // it) but the approach would start in collision.
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("scenes/large_diameter.json")).unwrap(),
+    )
+    .unwrap();
+    v["fixtures"].as_array_mut().unwrap().push(
+        serde_json::json!({"urdf": "../objects/table.urdf", "pose": {"xyz": [-0.75, 0, 0.06]}}),
+    );
+    let d = setup("cli_start_pose");
+    let scenes = d.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let p = write(&scenes, "blocked.json", &v.to_string());
+    let objects = d.join("objects");
+    std::fs::create_dir_all(&objects).unwrap();
+    for f in [
+        "table.urdf",
+        "table.json",
+        "large_cylinder.urdf",
+        "large_cylinder.json",
+    ] {
+        std::fs::copy(repo().join("objects").join(f), objects.join(f)).unwrap();
+    }
+    let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("blocked.json: hand 'barrett'") && err.contains("mm inside"),
+        "{err}"
+    );
+}

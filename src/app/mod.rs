@@ -16,7 +16,7 @@ pub use models::{validate_path, Validated};
 pub fn run(cli: Cli) -> Result<i32> {
     let hands = &cli.hands_dir;
     match &cli.command {
-        Command::Validate { files, json } => models::validate(files, *json),
+        Command::Validate { files, json } => models::validate(hands, files, *json),
         Command::Close(a) => trials::close(hands, a),
         Command::Demo {
             objects_dir,

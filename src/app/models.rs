@@ -118,12 +118,20 @@ pub(super) fn hand_dirs(hands_dir: &Path) -> Vec<PathBuf> {
 }
 
 /// `validate FILE...`: exit 2 if any file failed.
-pub(super) fn validate(files: &[PathBuf], json: bool) -> Result<i32> {
+pub(super) fn validate(hands_dir: &Path, files: &[PathBuf], json: bool) -> Result<i32> {
     let mut failed = 0;
     for f in files {
         match validate_path(f) {
-            Ok(v) if json => println!("{}", json_of(&v)),
-            Ok(v) => print!("{}", describe(&v)),
+            Ok(v) => {
+                if json {
+                    println!("{}", json_of(&v));
+                } else {
+                    print!("{}", describe(&v));
+                }
+                if let Validated::Scene(_) = v {
+                    failed += check_start_poses(hands_dir, f, json);
+                }
+            }
             Err(e) => {
                 eprintln!("error: {e}");
                 failed += 1;
@@ -131,6 +139,56 @@ pub(super) fn validate(files: &[PathBuf], json: bool) -> Result<i32> {
         }
     }
     Ok(if failed > 0 { 2 } else { 0 })
+}
+
+/// A scene starts at rest for every robot hand under `hands_dir`: each hand's start pose
+/// (approach start, open preshape) must be clear of the object and the fixtures. Returns the
+/// number of hands that start inside something (each reported as an error).
+fn check_start_poses(hands_dir: &Path, scene: &Path, quiet: bool) -> usize {
+    use crate::model::models::HUMAN;
+    let human = hands_dir.join(HUMAN);
+    if !human.join("hand.json").is_file() {
+        return 0;
+    }
+    let tol = crate::model::scene::START_PENETRATION_TOL_M;
+    let mut bad = 0;
+    for d in hand_dirs(hands_dir).iter().filter(|d| !d.ends_with(HUMAN)) {
+        let name = d
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let depth = crate::model::Models::from_dirs(&[(name.clone(), d.clone())], &human).and_then(
+            |mut m| {
+                let sc = m.add_scene(scene)?;
+                let spec = crate::execute::TrialSpec::single(
+                    &name,
+                    &sc,
+                    crate::execute::ObjectError::NONE,
+                    0,
+                    false,
+                );
+                crate::trial::start_penetration(&m, &spec, &crate::trial::Params::default())
+            },
+        );
+        match depth {
+            Ok(dp) if dp > tol => {
+                eprintln!(
+                    "error: {}: hand '{name}': its start pose puts the hand {:.1} mm inside the object or a fixture (at most {:.1} mm): the approach would start in collision",
+                    scene.display(),
+                    dp * 1e3,
+                    tol * 1e3
+                );
+                bad += 1;
+            }
+            Ok(dp) if !quiet => println!("  start pose of {name}: clear ({:.1} mm)", dp * 1e3),
+            Ok(_) => {}
+            Err(e) => {
+                eprintln!("error: {}: hand '{name}': {e}", scene.display());
+                bad += 1;
+            }
+        }
+    }
+    bad
 }
 
 /// Validates every hand folder, object URDF and scene of the given folders; returns how many
@@ -154,7 +212,12 @@ pub(super) fn validate_all(
     let mut failed = 0;
     for p in &paths {
         match validate_path(p) {
-            Ok(v) => print!("{}", describe(&v)),
+            Ok(v) => {
+                print!("{}", describe(&v));
+                if let Validated::Scene(_) = v {
+                    failed += check_start_poses(hands_dir, p, false);
+                }
+            }
             Err(e) => {
                 eprintln!("error: {e}");
                 failed += 1;

@@ -256,14 +256,15 @@ fn guard<T>(f: impl FnOnce() -> Result<T>) -> Result<T> {
     })
 }
 
-fn run_trial_inner(
+/// The robot's task (belief only) and the world (truth) at the trial's start pose.
+fn start(
     hand: &HandModel,
     scene: &Scene,
     spec: &TrialSpec,
     human_grasp_centre_m: [f32; 3],
     sim: &SimParams,
     cp: &ControllerParams,
-) -> Result<Trial> {
+) -> Result<(RobotTask, Pose, SimWorld)> {
     let entry = hand.mapping_for(scene.grasp)?;
     let pre = hand.preshape(&entry.preshape)?;
     let believed = believed_pose(scene.world_t_object, &spec.object_error);
@@ -276,7 +277,7 @@ fn run_trial_inner(
     };
     let base0 = start_pose(hand, &task, entry, cp)?;
     // The world: built from the truth.
-    let mut w = SimWorld::build(
+    let w = SimWorld::build(
         hand,
         base0,
         &hand.tree.expand(&pre.open),
@@ -285,6 +286,33 @@ fn run_trial_inner(
         &scene.fixtures,
         sim,
     )?;
+    Ok((task, believed, w))
+}
+
+/// How deep the hand starts inside the object or a fixture at a trial's start pose, m (a start
+/// pose must be clear: `scene::START_PENETRATION_TOL_M`).
+pub fn start_penetration(
+    hand: &HandModel,
+    scene: &Scene,
+    spec: &TrialSpec,
+    human_grasp_centre_m: [f32; 3],
+    sim: &SimParams,
+    cp: &ControllerParams,
+) -> Result<f32> {
+    Ok(start(hand, scene, spec, human_grasp_centre_m, sim, cp)?
+        .2
+        .hand_penetration())
+}
+
+fn run_trial_inner(
+    hand: &HandModel,
+    scene: &Scene,
+    spec: &TrialSpec,
+    human_grasp_centre_m: [f32; 3],
+    sim: &SimParams,
+    cp: &ControllerParams,
+) -> Result<Trial> {
+    let (task, believed, mut w) = start(hand, scene, spec, human_grasp_centre_m, sim, cp)?;
     let start_penetration_m = w.hand_penetration();
     let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
     io.monitor.record.start_penetration_m = start_penetration_m;

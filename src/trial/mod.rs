@@ -190,6 +190,16 @@ pub fn run_against(
     Ok(o)
 }
 
+/// How deep the hand starts inside the object or a fixture at the start pose of `spec`, m
+/// (nothing is simulated).
+pub fn start_penetration(models: &Models, spec: &TrialSpec, params: &Params) -> Result<f32> {
+    params.validate().map_err(Error::Usage)?;
+    let scene = models.scene(&spec.scene)?;
+    let hand = models.hand(&spec.hand)?;
+    let hc = human_grasp_centre(Some(&models.human), scene.grasp);
+    crate::execute::trial::start_penetration(hand, scene, spec, hc, &params.sim, &params.controller)
+}
+
 impl TrialOutcome {
     /// Human-readable summary: what the robot did, its contacts, and the VF errors.
     pub fn describe(&self) -> String {
