@@ -169,14 +169,7 @@ fn print_perfect_row(o: &TrialOutcome) -> bool {
 /// `run`: one trial through the trial door (`--hand human`: the human reference itself).
 pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     let err = ObjectError::parse(&a.object_error).map_err(Error::Usage)?;
-    let hand_dir = resolve_hand_dir(hands_dir, &a.hand)?;
-    let hand = HandModel::load(&hand_dir)?.name;
-    let hands: Vec<(String, PathBuf)> = if hand == HUMAN {
-        vec![]
-    } else {
-        vec![(hand.clone(), hand_dir)]
-    };
-    let mut models = Models::from_dirs(&hands, &hands_dir.join(HUMAN))?;
+    let (mut models, hand) = Models::with_hand(hands_dir, &a.hand)?;
     let scene = models.add_scene(&a.scene)?;
     let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
     let o = crate::trial::run(&models, &spec, &Params::default())?;

@@ -2,9 +2,7 @@
 
 use crate::cli::VisionCmd;
 use crate::error::{Error, Result};
-use crate::model::hand::resolve_hand_dir;
-use crate::model::models::HUMAN;
-use crate::model::{HandModel, Models};
+use crate::model::Models;
 use std::path::Path;
 
 /// The human hand and every scene of `scenes_dir` (the reference postures come from them).
@@ -239,9 +237,7 @@ pub(super) fn pipeline(
 ) -> Result<i32> {
     let (d, c) = classify_image(image, db, k, false)?;
     print_classification(&d, &c);
-    let hand_dir = resolve_hand_dir(hands_dir, hand)?;
-    let name = HandModel::load(&hand_dir)?.name;
-    let mut models = Models::from_dirs(&[(name.clone(), hand_dir)], &hands_dir.join(HUMAN))?;
+    let (mut models, name) = Models::with_hand(hands_dir, hand)?;
     let truth_scene = models.add_scene(scene)?;
     // The truth: the human reference of the scene as given.
     let params = crate::trial::Params::default();

@@ -171,10 +171,11 @@ impl<'a> RobotIo<'a> {
         self.w.t
     }
     fn record(&mut self) {
+        let contacts = hand_contacts_any(self.hand, self.w);
         if self.w.steps % self.trace_every as u64 == 0 {
-            self.trace.push(trace_sample(self.hand, self.w));
+            self.trace.push(trace_sample(self.hand, self.w, &contacts));
         }
-        self.monitor.observe(self.hand, self.w);
+        self.monitor.observe(self.w, &contacts);
     }
     /// Commands the wrist (hand base pose) for the next step and steps the world.
     pub fn step_to(&mut self, world_t_base: Pose) {
@@ -209,10 +210,11 @@ impl<'a> RobotIo<'a> {
         let mut monitor = std::mem::take(&mut self.monitor);
         monitor.close_started(self.w);
         let out = close(hand, self.w, pre, params, |w| {
+            let contacts = hand_contacts_any(hand, w);
             if w.steps % every == 0 {
-                trace.push(trace_sample(hand, w));
+                trace.push(trace_sample(hand, w, &contacts));
             }
-            monitor.observe_closing(hand, w);
+            monitor.observe_closing(w, &contacts);
         });
         monitor.close_ended(self.w);
         self.trace = trace;
@@ -225,12 +227,11 @@ impl<'a> RobotIo<'a> {
     }
 }
 
-fn trace_sample(hand: &HandModel, w: &SimWorld) -> TraceSample {
-    let contacts = hand_contacts_any(hand, w);
+fn trace_sample(hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) -> TraceSample {
     TraceSample {
         joints: sample(hand, w),
         wrist: crate::math::arr(w.wrist_pose().translation),
-        palm_cells: pad_reading(hand, hand.palm_pad, &contacts),
+        palm_cells: pad_reading(hand, hand.palm_pad, contacts),
     }
 }
 

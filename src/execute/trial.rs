@@ -383,7 +383,7 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
     monitor.close_started(&w);
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
         self_contact |= hand_self_contacts(w) > 0;
-        monitor.observe_closing(human, w);
+        monitor.observe_closing(w, &crate::sim::contacts::hand_contacts_any(human, w));
     });
     monitor.close_ended(&w);
     let closed = Closed::take(human, &w, self_contact);

@@ -64,6 +64,20 @@ impl Models {
         Models::from_dirs(&dirs, &hands_dir.join(HUMAN))
     }
 
+    /// One hand given by name or folder (as on a command line) and the human hand. Returns the
+    /// models and the hand's name (its `hand.json` name); when that hand is the human hand
+    /// itself, it is not also a robot hand.
+    pub fn with_hand(hands_dir: &Path, hand: &str) -> Result<(Models, String)> {
+        let dir = super::hand::resolve_hand_dir(hands_dir, hand)?;
+        let mut m = Models::from_dirs(&[(hand.to_string(), dir)], &hands_dir.join(HUMAN))?;
+        let h = m.hands.remove(hand).expect("the hand was just loaded");
+        let name = h.name.clone();
+        if name != HUMAN {
+            m.hands.insert(name.clone(), h);
+        }
+        Ok((m, name))
+    }
+
     /// Loads robot hands from their folders (name, folder) and the human hand from `human_dir`.
     pub fn from_dirs(hands: &[(String, PathBuf)], human_dir: &Path) -> Result<Models> {
         let mut inputs = Vec::new();

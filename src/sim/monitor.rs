@@ -3,9 +3,8 @@
 //! the hand closed. Read from the same Rapier contacts as everything else; never given to the
 //! controller.
 
-use super::contacts::hand_contacts_any;
+use super::contacts::HandContact;
 use super::world::SimWorld;
-use crate::model::HandModel;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -41,15 +40,15 @@ pub struct Monitor {
 }
 
 impl Monitor {
-    /// Observes the world after a step.
-    pub fn observe(&mut self, hand: &HandModel, w: &SimWorld) {
+    /// Observes the world after a step; `contacts` are the step's hand contacts with anything
+    /// (`contacts::hand_contacts_any`, read once per step by the caller).
+    pub fn observe(&mut self, w: &SimWorld, contacts: &[HandContact]) {
         let (f, t) = w.wrist_wrench();
         let r = &mut self.record;
         r.peak_wrist_force_n = r.peak_wrist_force_n.max(f.length());
         r.peak_wrist_torque_nm = r.peak_wrist_torque_nm.max(t.length());
         let mut force: BTreeMap<&str, f32> = BTreeMap::new();
-        let contacts = hand_contacts_any(hand, w);
-        for c in &contacts {
+        for c in contacts {
             *force.entry(c.body.as_str()).or_insert(0.0) += c.force_n;
             let d = self
                 .record
@@ -74,11 +73,11 @@ impl Monitor {
     }
 
     /// Observes a step while closing (object speed), then [`Monitor::observe`].
-    pub fn observe_closing(&mut self, hand: &HandModel, w: &SimWorld) {
+    pub fn observe_closing(&mut self, w: &SimWorld, contacts: &[HandContact]) {
         let v = w.pw.bodies[w.object].linvel().length();
         let r = &mut self.record;
         r.object_peak_speed_close_m_s = r.object_peak_speed_close_m_s.max(v);
-        self.observe(hand, w);
+        self.observe(w, contacts);
     }
 
     /// Marks the end of closing.

@@ -108,25 +108,25 @@ fn spread(v: &[Option<f64>]) -> Option<f64> {
 /// Runs every trial of `spec` at every setting (through the one trial door, in parallel).
 pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
     let trials = spec.trials();
-    let sets: Vec<(Setting, Vec<TrialRecord>)> = {
-        let mut out = Vec::new();
-        let base_of = |t: &TrialSpec| spec.params_for(t).map_err(Error::Usage);
-        // Settings are derived per trial (a grid may vary dt); labels from the first trial.
-        let first = trials
-            .first()
-            .ok_or_else(|| Error::Usage("the sweep has no trials".into()))?;
-        let labels: Vec<Setting> = settings(base_of(first)?);
-        for (k, s) in labels.into_iter().enumerate() {
-            let jobs: Vec<(TrialSpec, Params)> = trials
-                .iter()
-                .map(|t| Ok((t.clone(), settings(base_of(t)?)[k].params)))
-                .collect::<Result<_>>()?;
-            let outcomes = super::run::run_trials(models, &jobs)?;
-            let records = outcomes.iter().map(|o| TrialRecord::of(o, "")).collect();
-            out.push((s, records));
-        }
-        out
-    };
+    if trials.is_empty() {
+        return Err(Error::Usage("the sweep has no trials".into()));
+    }
+    // Each trial's own settings (a grid may vary dt); the labels are the same for all.
+    let per_trial: Vec<Vec<Setting>> = trials
+        .iter()
+        .map(|t| spec.params_for(t).map(settings).map_err(Error::Usage))
+        .collect::<Result<_>>()?;
+    let mut sets: Vec<(String, Vec<TrialRecord>)> = Vec::new();
+    for k in 0..per_trial[0].len() {
+        let jobs: Vec<(TrialSpec, Params)> = trials
+            .iter()
+            .zip(&per_trial)
+            .map(|(t, s)| (t.clone(), s[k].params))
+            .collect();
+        let outcomes = super::run::run_trials(models, &jobs)?;
+        let records = outcomes.iter().map(|o| TrialRecord::of(o, "")).collect();
+        sets.push((per_trial[0][k].label.clone(), records));
+    }
     let rows = trials
         .iter()
         .enumerate()
@@ -161,7 +161,7 @@ pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
         })
         .collect();
     Ok(Study {
-        settings: sets.iter().map(|(s, _)| s.label.clone()).collect(),
+        settings: sets.iter().map(|(l, _)| l.clone()).collect(),
         rows,
     })
 }

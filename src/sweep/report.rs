@@ -91,6 +91,17 @@ pub struct SummaryRow {
     pub hold_rate: Option<f64>,
 }
 
+/// Trials by outcome (`held`, `dropped`, …).
+fn count_outcomes<'a>(
+    records: impl IntoIterator<Item = &'a TrialRecord>,
+) -> BTreeMap<String, usize> {
+    let mut outcomes = BTreeMap::new();
+    for r in records {
+        *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
+    }
+    outcomes
+}
+
 fn label(g: u8) -> String {
     GraspType::try_from(g)
         .map(|g| g.label().to_string())
@@ -125,10 +136,7 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 }
             }
             let holds: Vec<bool> = ok.iter().filter_map(|r| r.held).collect();
-            let mut outcomes = BTreeMap::new();
-            for r in &rs {
-                *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
-            }
+            let outcomes = count_outcomes(rs.iter().copied());
             let n = ok.len().max(1) as f64;
             SummaryRow {
                 hand,
@@ -255,10 +263,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
 /// parameter values) with scored/total, misses, drops and failures beside every mean.
 pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord]) -> String {
     let mut s = String::new();
-    let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
-    for r in records {
-        *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
-    }
+    let outcomes = count_outcomes(records);
     let scored = records
         .iter()
         .filter(|r| r.position_error_mm.is_some())
@@ -541,10 +546,7 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
 pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
     let rows = summarize(records);
     write_atomic(&out.join("trials.csv"), trials_csv(records).as_bytes())?;
-    let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
-    for r in records {
-        *outcomes.entry(r.outcome.to_string()).or_insert(0) += 1;
-    }
+    let outcomes = count_outcomes(records);
     let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "outcomes": outcomes, "rows": rows });
     write_atomic(
         &out.join("summary.json"),

@@ -78,10 +78,7 @@ fn references(
 ) -> Result<BTreeMap<(String, String), SharedReference>> {
     let mut keys: BTreeMap<(String, String), Params> = BTreeMap::new();
     for (t, p) in jobs {
-        keys.insert(
-            (t.scene.clone(), to_json(&p.sim, "simulation parameters")?),
-            *p,
-        );
+        keys.insert(reference_key(t, p)?, *p);
     }
     let keys: Vec<((String, String), Params)> = keys.into_iter().collect();
     Ok(keys
@@ -95,13 +92,17 @@ fn references(
         .collect())
 }
 
+/// A reference depends on the scene and the physics settings only.
+fn reference_key(t: &TrialSpec, p: &Params) -> Result<(String, String)> {
+    Ok((t.scene.clone(), to_json(&p.sim, "simulation parameters")?))
+}
+
 fn reference_of<'a>(
     refs: &'a BTreeMap<(String, String), SharedReference>,
     t: &TrialSpec,
     p: &Params,
 ) -> Result<&'a SharedReference> {
-    let key = (t.scene.clone(), to_json(&p.sim, "simulation parameters")?);
-    refs.get(&key)
+    refs.get(&reference_key(t, p)?)
         .ok_or_else(|| Error::Usage(format!("no human reference made for trial {}", t.id)))
 }
 
