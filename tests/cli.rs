@@ -411,3 +411,23 @@ fn validate_scene_reports_a_start_pose_in_collision() {
         "{err}"
     );
 }
+
+#[test]
+fn converge_refuses_to_overwrite_its_spec() {
+    let d = setup("cli_converge_out");
+    let spec = write(
+        &d,
+        "s.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett"], "scenes": ["pinch"]}"#,
+    );
+    let before = std::fs::read(&spec).unwrap();
+    let (code, _, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--out",
+        spec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is the sweep spec"), "{err}");
+    assert_eq!(std::fs::read(&spec).unwrap(), before);
+}

@@ -32,7 +32,7 @@ pub(super) fn replay(hands_dir: &Path, a: &crate::cli::ReplayArgs) -> Result<i32
     check_trial_id(&logged, a.trial.as_deref())?;
     let out = a.out.as_deref();
     if let Some(o) = out {
-        refuse_input_as_output(o, &a.log)?;
+        super::refuse_input_as_output(o, &a.log, "the log being replayed")?;
     }
     let mut changes = crate::replay::Changes {
         hand: a.hand.clone(),
@@ -76,21 +76,6 @@ pub(super) fn replay(hands_dir: &Path, a: &crate::cli::ReplayArgs) -> Result<i32
             Ok(1)
         }
     }
-}
-
-/// Inputs are read-only: `--out` must not be the log being replayed (however it is spelled).
-fn refuse_input_as_output(out: &Path, input: &Path) -> Result<()> {
-    let same = match (std::fs::canonicalize(out), std::fs::canonicalize(input)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    };
-    if same {
-        return Err(Error::Usage(format!(
-            "--out {} is the log being replayed; inputs are never overwritten",
-            out.display()
-        )));
-    }
-    Ok(())
 }
 
 /// `export LOG --what joints|contacts --format csv|json`.

@@ -12,6 +12,25 @@ use crate::error::Result;
 
 pub use models::{validate_path, Validated};
 
+/// Inputs are read-only: an `--out` file must not be an input (however the path is spelled).
+fn refuse_input_as_output(
+    out: &std::path::Path,
+    input: &std::path::Path,
+    what: &str,
+) -> Result<()> {
+    let same = match (std::fs::canonicalize(out), std::fs::canonicalize(input)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Err(crate::error::Error::Usage(format!(
+            "--out {} is {what}; inputs are never overwritten",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
 pub fn run(cli: Cli) -> Result<i32> {
     let hands = &cli.hands_dir;

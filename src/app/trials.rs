@@ -259,6 +259,9 @@ pub(super) fn converge(
     scenes_dir: &Path,
     threads: usize,
 ) -> Result<i32> {
+    if let (Some(o), Some(p)) = (out, spec) {
+        super::refuse_input_as_output(o, p, "the sweep spec")?;
+    }
     let spec = match spec {
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
