@@ -66,15 +66,32 @@ fn main() {
                     let e = hand.mapping.get_mut(&sc.grasp).unwrap();
                     e.grasp_centre_m = [base[0] + x, base[1] + y, base[2] + z];
                     let spec = TrialSpec::single(&hand.name, &sc.name, Default::default(), 0, true);
-                    let Ok(t) =
-                        run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default())
-                    else {
-                        continue;
-                    };
-                    let f = t.fingers_in_contact();
-                    let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
-                    let score = f.len() as i32 + if held { 4 } else { 0 };
-                    results.push((score, base[0] + x, base[1] + y, base[2] + z, f));
+                    // Scored at the default timestep and at half of it: a placement counts
+                    // only if its outcome survives halving dt.
+                    let mut score = 0;
+                    let mut fingers = Vec::new();
+                    for div in [1.0, 2.0] {
+                        let sim = SimParams {
+                            dt: sim.dt / div,
+                            ..sim.clone()
+                        };
+                        let Ok(t) =
+                            run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default())
+                        else {
+                            continue;
+                        };
+                        let f = t.fingers_in_contact();
+                        let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
+                        let shove = t.physics.object_displacement_close_m;
+                        score +=
+                            f.len() as i32 + if held { 4 } else { 0 } - (shove > 0.01) as i32 * 2;
+                        if fingers.is_empty() {
+                            fingers = f;
+                        } else if fingers != f {
+                            score -= 3;
+                        }
+                    }
+                    results.push((score, base[0] + x, base[1] + y, base[2] + z, fingers));
                 }
             }
         }

@@ -1,11 +1,12 @@
 //! Closing in Rapier: every preshape reaches its targets in free space with couplings exact;
 //! the Barrett wrap touches the large cylinder with all three fingers, and its TorqueSwitch
-//! breakaway is visible (proximal holds, distal keeps closing); hand links never touch.
+//! breakaway is visible (proximal holds, distal keeps closing); links of different fingers
+//! collide instead of passing through each other.
 use super::util::*;
 use graspmap::math::{Pose, Vec3};
 use graspmap::model::ObjectModel;
 use graspmap::sim::close::{close, hold_open, sample};
-use graspmap::sim::contacts::hand_self_contacts;
+use graspmap::sim::contacts::hand_self_pairs;
 use graspmap::sim::demo::{run_close, Placement};
 use graspmap::sim::{SimParams, SimWorld};
 
@@ -61,7 +62,7 @@ fn every_preshape_closes_in_free_space_with_exact_couplings() {
             .unwrap();
             hold_open(&hand, &mut w, pre);
             let mut worst_coupling: f32 = 0.0;
-            let mut self_contacts = 0;
+            let mut met: Vec<(String, f32)> = Vec::new();
             let out = close(&hand, &mut w, pre, &params, |w| {
                 let s = sample(&hand, w);
                 for j in &hand.tree.joints {
@@ -71,9 +72,24 @@ fn every_preshape_closes_in_free_space_with_exact_couplings() {
                         worst_coupling = worst_coupling.max(err.abs());
                     }
                 }
-                self_contacts += hand_self_contacts(w);
+                for c in hand_self_pairs(w) {
+                    let name = |l| hand.tree.link_ref(l).name.clone();
+                    met.push((
+                        format!("{}/{}", name(c.links.0), name(c.links.1)),
+                        c.depth_m,
+                    ));
+                }
             });
             let what = format!("{hand_name}/{}", pre.name);
+            // Fingers of different chains collide: where they meet they stop, never pass (a
+            // pass-through is a link's thickness, >= 12 mm; soft contacts under the full motor
+            // torque sink up to ~2.5 mm).
+            for (pair, depth) in &met {
+                assert!(*depth < 3e-3, "{what}: {pair} {:.1} mm deep", depth * 1e3);
+            }
+            if !met.is_empty() {
+                continue;
+            }
             assert!(!out.timed_out, "{what}: timed out: {:?}", out.joints);
             assert!(
                 out.breakaways.is_empty(),
@@ -104,9 +120,54 @@ fn every_preshape_closes_in_free_space_with_exact_couplings() {
                 worst_coupling < 2e-3,
                 "{what}: mimic coupling error {worst_coupling} rad"
             );
-            assert_eq!(self_contacts, 0, "{what}: hand links touched each other");
         }
     }
+}
+
+#[test]
+fn fingers_of_different_chains_collide_instead_of_passing_through() {
+    // Barrett precision in free space: f3 closes against f1/f2 (opposed at 0 deg spread).
+    let hand = load_hand("barrett");
+    let pre = hand.preshape("precision").unwrap();
+    let params = SimParams::default();
+    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+    let table = vec![(object("table"), far)];
+    let base = Pose::from_translation(Vec3::new(0.0, 0.0, 0.5));
+    let mut w = SimWorld::build(
+        &hand,
+        base,
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        far,
+        &table,
+        &params,
+    )
+    .unwrap();
+    hold_open(&hand, &mut w, pre);
+    let mut pairs = std::collections::BTreeSet::new();
+    let mut deepest: f32 = 0.0;
+    close(&hand, &mut w, pre, &params, |w| {
+        for c in hand_self_pairs(w) {
+            let name = |l| hand.tree.link_ref(l).name.clone();
+            pairs.insert((name(c.links.0), name(c.links.1)));
+            deepest = deepest.max(c.depth_m);
+        }
+    });
+    assert!(
+        pairs
+            .iter()
+            .any(|(a, b)| a.starts_with("f3") != b.starts_with("f3")),
+        "f3 must meet f1 or f2: {pairs:?}"
+    );
+    assert!(
+        pairs.iter().all(|(a, b)| a[..2] != b[..2]),
+        "links of one finger never collide: {pairs:?}"
+    );
+    assert!(
+        deepest < 3e-3,
+        "fingers {:.1} mm into each other",
+        deepest * 1e3
+    );
 }
 
 #[test]
@@ -119,7 +180,6 @@ fn barrett_wrap_touches_large_cylinder_with_all_fingers() {
             "finger {f} has no contact with force: {r}"
         );
     }
-    assert_eq!(r.max_self_contacts, 0);
     for c in &r.contacts {
         let n = Vec3::from(c.normal);
         assert_close(n.length(), 1.0, 1e-3, "unit normal");
@@ -192,7 +252,6 @@ fn karlsruhe_and_human_close_on_the_can() {
             fingers.contains(&"thumb"),
             "{h}: the opposed thumb must touch"
         );
-        assert_eq!(r.max_self_contacts, 0);
     }
 }
 

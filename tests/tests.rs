@@ -17,6 +17,8 @@ mod replay;
 mod sweep;
 // The one trial door, parameter sweeps, committed results regenerate byte-identically.
 mod trial;
+// Sensing through sensors only: pads, joint torque, wrist force; known fixtures.
+mod sensing;
 // Vision building blocks: HOG, kNN, LSH, vote, rotation averaging, database file.
 mod vision;
 // Virtual-finger evaluation (SPEC §4) against hand-computed values.

@@ -57,7 +57,7 @@ pub(super) fn close(hands_dir: &Path, a: &CloseArgs) -> Result<i32> {
 }
 
 fn close_failed(r: &CloseResult) -> bool {
-    r.contacts.is_empty() || r.max_self_contacts > 0
+    r.contacts.is_empty()
 }
 
 /// `demo`: validate everything, a close demo per hand, the perfect-data table.
@@ -163,7 +163,7 @@ fn print_perfect_row(o: &TrialOutcome) -> bool {
         cmp.map(|c| format!("{}/{}", c.robot_vfs, c.human_vfs))
             .unwrap_or_default()
     );
-    t.flags.blow_up || t.flags.self_contact || t.fingers_in_contact().len() < 2
+    t.flags.blow_up || t.fingers_in_contact().len() < 2
 }
 
 /// `run`: one trial through the trial door (`--hand human`: the human reference itself).
@@ -195,7 +195,7 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     } else {
         print!("{}", o.describe());
     }
-    Ok((trial.flags.blow_up || trial.flags.self_contact) as i32)
+    Ok(trial.flags.blow_up as i32)
 }
 
 /// `sweep [SPEC]`: exit 1 if a trial failed.

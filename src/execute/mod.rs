@@ -3,6 +3,7 @@
 
 pub mod plan;
 pub mod robot;
+pub mod sensing;
 pub mod spec;
 pub mod trial;
 

@@ -3,6 +3,7 @@
 //! move the wrist, drive joints, read joint encoders and contact/tactile sensors). Neither
 //! holds the true object pose or a handle to the object body: the separation is in the types.
 
+use super::sensing::{KnownFixtures, Senses, Sensor};
 use crate::error::{Error, Result};
 use crate::grasp::GraspType;
 use crate::math::{Pose, Vec3};
@@ -35,6 +36,8 @@ pub struct RobotTask {
     /// The human's grasp centre for this grasp in its palm frame, m (human mapping: x, y from
     /// `grasp_centre_xy_m`, z = its standoff; zero for volar human grasps).
     pub human_grasp_centre_m: [f32; 3],
+    /// The fixtures' geometry (table, stands), known exactly, as the table is to a real robot.
+    pub known_fixtures: KnownFixtures,
 }
 
 /// Controller settings (SPEC §3 choices; defaults documented in the README).
@@ -66,6 +69,10 @@ pub struct ControllerParams {
     /// start (the hand's weight) by more than this, N (default: 30; the arm's limit is 150).
     /// That is how an arm-mounted hand notices a collision anywhere, sensor or not.
     pub wrist_guard_n: f32,
+    /// Each approach accelerates from rest to `speed_m_s` over this time, s (default: 0.1): a
+    /// real arm ramps its speed, and a velocity step would jerk the fingers on their motors
+    /// hard enough to read as a touch.
+    pub accel_s: f32,
 }
 
 impl Default for ControllerParams {
@@ -82,6 +89,7 @@ impl Default for ControllerParams {
             hold_s: 0.3,
             trace_every: 4,
             wrist_guard_n: 30.0,
+            accel_s: 0.1,
         }
     }
 }
@@ -116,6 +124,7 @@ impl ControllerParams {
         range(self.lift_speed_m_s, 0.0, 5.0, "lift_speed_m_s", true)?;
         range(self.hold_s, 0.0, 60.0, "hold_s", false)?;
         range(self.wrist_guard_n, 0.0, 1000.0, "wrist_guard_n", true)?;
+        range(self.accel_s, 0.0, 10.0, "accel_s", false)?;
         if self.max_replans > 100 {
             return Err(format!(
                 "max_replans must be <= 100, got {}",
@@ -142,6 +151,8 @@ pub struct RobotIo<'a> {
     /// The harness's record of the trial's physics (peaks, object motion); the controller
     /// never reads it.
     pub(crate) monitor: crate::sim::monitor::Monitor,
+    /// The last step's physical hand contacts (read once per step; sensors filter them).
+    contacts: Vec<HandContact>,
 }
 
 /// One trace sample.
@@ -164,6 +175,7 @@ impl<'a> RobotIo<'a> {
             trace: Vec::new(),
             trace_every: trace_every.max(1),
             monitor: Default::default(),
+            contacts: Vec::new(),
         }
     }
     /// Simulated time, s.
@@ -175,7 +187,8 @@ impl<'a> RobotIo<'a> {
         if self.w.steps % self.trace_every as u64 == 0 {
             self.trace.push(trace_sample(self.hand, self.w, &contacts));
         }
-        self.monitor.observe(self.w, &contacts);
+        self.monitor.observe(self.hand, self.w, &contacts);
+        self.contacts = contacts;
     }
     /// Commands the wrist (hand base pose) for the next step and steps the world.
     pub fn step_to(&mut self, world_t_base: Pose) {
@@ -192,11 +205,13 @@ impl<'a> RobotIo<'a> {
     pub fn wrist(&self) -> Pose {
         self.w.wrist_pose()
     }
-    /// Contact sensing: touching contacts of the hand with the object, with their forces.
-    /// Contacts with fixtures (table, stands) are not reported: the robot knows those exactly,
-    /// so it can attribute a touch at their surfaces to them.
-    pub fn touches(&self) -> Vec<HandContact> {
-        crate::sim::contacts::hand_object_contacts(self.hand, self.w)
+    /// Tares the touch sensors on the hand as it is now (settled in the preshape).
+    pub fn tare_senses(&self, fixtures: KnownFixtures) -> Senses {
+        Senses::tare(self.hand, self.w, fixtures)
+    }
+    /// What the hand's sensors report this step (pads, joint torques; `sensing`).
+    pub fn feel(&self, senses: &mut Senses) -> Option<super::sensing::Felt> {
+        senses.feel(self.hand, self.w, &self.contacts)
     }
     /// Holds the open preshape.
     pub fn hold_open(&mut self, pre: &Preshape) {
@@ -214,7 +229,7 @@ impl<'a> RobotIo<'a> {
             if w.steps % every == 0 {
                 trace.push(trace_sample(hand, w, &contacts));
             }
-            monitor.observe_closing(w, &contacts);
+            monitor.observe_closing(hand, w, &contacts);
         });
         monitor.close_ended(self.w);
         self.trace = trace;
@@ -246,10 +261,24 @@ pub struct Touch {
     pub finger: String,
     /// Contact point, world, m.
     pub point: [f32; 3],
-    /// Normal force, N.
+    /// Reading: normal force (pad, wrist), N; torque rise (joint torque), N·m.
     pub force_n: f32,
     /// On the palm pad?
     pub palm: bool,
+    /// The sensor that felt it.
+    #[serde(default)]
+    pub sensor: Sensor,
+}
+
+impl Touch {
+    /// The reading with its sensor and unit: "palm pad 7.6 N", "joint torque 0.11 N·m".
+    pub fn reading(&self) -> String {
+        match self.sensor {
+            Sensor::Pad => format!("pad {:.2} N", self.force_n),
+            Sensor::JointTorque => format!("joint torque +{:.3} N·m", self.force_n),
+            Sensor::Wrist => format!("wrist force {:.1} N", self.force_n),
+        }
+    }
 }
 
 /// One replanning step of the volar loop.
@@ -398,8 +427,7 @@ pub fn execute(
     // Tare the wrist sensor on the settled hand (its weight), as a real F/T sensor is.
     let tare = io.wrist_wrench();
     let mut wrist_stop = None;
-    let threshold = hand.tactile_threshold_n;
-    let palm_pad_link = &hand.tree.link_ref(hand.pads[hand.palm_pad].link).name;
+    let mut senses = io.tare_senses(task.known_fixtures.clone());
     let mut first_touch = None;
     let mut replans = Vec::new();
     let mut alpha = cp.alpha0;
@@ -414,34 +442,28 @@ pub fn execute(
             } else {
                 Vec3::ZERO
             };
-        let total = (end - pos).dot(a).max(0.0);
-        let n = (total / step_len).ceil() as usize;
         let mut touch: Option<Touch> = None;
-        for _ in 0..n {
-            pos += a * step_len.min((end - pos).dot(a).max(0.0));
+        for k in 1.. {
+            let left = (end - pos).dot(a).max(0.0);
+            if left <= 1e-7 {
+                break;
+            }
+            let ramp = (k as f32 * dt / cp.accel_s.max(dt)).min(1.0);
+            pos += a * (step_len * ramp).min(left);
             io.step_to(palm_pose_to_base(hand, at(pos)));
             if io.blew_up() {
                 return Err(Error::Sim("non-finite state during the approach".into()));
             }
             if entry.volar {
-                let touches = io.touches();
-                // The strongest touch above the tactile threshold this step; palm pad first.
-                let best = touches
-                    .iter()
-                    .filter(|c| c.force_n >= threshold)
-                    .max_by(|x, y| {
-                        (x.link == *palm_pad_link)
-                            .cmp(&(y.link == *palm_pad_link))
-                            .then(x.force_n.total_cmp(&y.force_n))
-                    });
-                if let Some(c) = best {
+                if let Some(f) = io.feel(&mut senses) {
                     touch = Some(Touch {
                         t: io.t(),
-                        link: c.link.clone(),
-                        finger: c.finger.clone(),
-                        point: c.point,
-                        force_n: c.force_n,
-                        palm: c.link == *palm_pad_link,
+                        link: f.link,
+                        finger: f.finger,
+                        point: crate::math::arr(f.point),
+                        force_n: f.reading,
+                        palm: f.palm,
+                        sensor: f.sensor,
                     });
                     break;
                 }
@@ -460,6 +482,7 @@ pub fn execute(
                         point: crate::math::arr(p),
                         force_n: df.length(),
                         palm: false,
+                        sensor: Sensor::Wrist,
                     });
                 } else {
                     wrist_stop = Some((io.t(), df.length()));

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::math::{arr, Pose, Quat, Vec3};
 use crate::model::{HandModel, Scene};
 use crate::sim::close::{hold_open, sample, CloseOutcome};
-use crate::sim::contacts::{hand_object_contacts, hand_self_contacts, HandContact};
+use crate::sim::contacts::{hand_object_contacts, HandContact};
 use crate::sim::{SimParams, SimWorld};
 use crate::vf::{Contact, ContactSet, FingerContacts};
 use serde::{Deserialize, Serialize};
@@ -163,16 +163,14 @@ pub fn believed_pose(true_pose: Pose, err: &super::spec::ObjectError) -> Pose {
 struct Closed {
     contacts: Vec<HandContact>,
     fixture_contacts: Vec<HandContact>,
-    self_contact: bool,
     world_t_object: Pose,
 }
 
 impl Closed {
-    fn take(hand: &HandModel, w: &SimWorld, self_contact: bool) -> Closed {
+    fn take(hand: &HandModel, w: &SimWorld) -> Closed {
         Closed {
             contacts: hand_object_contacts(hand, w),
             fixture_contacts: crate::sim::contacts::hand_fixture_contacts(hand, w),
-            self_contact: self_contact || hand_self_contacts(w) > 0,
             world_t_object: w.object_pose(),
         }
     }
@@ -214,7 +212,7 @@ fn finish(
             blow_up: blow,
             object_fell: fell,
             no_contact: cs.fingers.is_empty(),
-            self_contact: closed.self_contact,
+            self_contact: !run.physics.self_contacts.is_empty(),
         },
         execution: run.execution,
         close: run.close,
@@ -274,6 +272,7 @@ fn start(
         believed_world_t_object: believed,
         object_t_palm: scene.object_t_palm,
         human_grasp_centre_m,
+        known_fixtures: crate::execute::sensing::KnownFixtures::new(&scene.fixtures),
     };
     let base0 = start_pose(hand, &task, entry, cp)?;
     // The world: built from the truth.
@@ -321,7 +320,7 @@ fn run_trial_inner(
     let mut monitor = std::mem::take(&mut io.monitor);
     drop(io);
     // The grasp is evaluated where closing ended, before the hold test moves anything.
-    let closed = Closed::take(hand, &w, false);
+    let closed = Closed::take(hand, &w);
     let hold = if spec.hold_test {
         let z0 = w.object_pose().translation.z;
         let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
@@ -377,16 +376,14 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         w.drive_wrist(base);
         w.step();
     }
-    let mut self_contact = false;
     let mut monitor = crate::sim::monitor::Monitor::default();
     monitor.record.start_penetration_m = start_penetration_m;
     monitor.close_started(&w);
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
-        self_contact |= hand_self_contacts(w) > 0;
-        monitor.observe_closing(w, &crate::sim::contacts::hand_contacts_any(human, w));
+        monitor.observe_closing(human, w, &crate::sim::contacts::hand_contacts_any(human, w));
     });
     monitor.close_ended(&w);
-    let closed = Closed::take(human, &w, self_contact);
+    let closed = Closed::take(human, &w);
     let spec = TrialSpec::single(
         &human.name,
         &scene.name,
@@ -450,8 +447,11 @@ pub fn describe(t: &Trial) -> String {
             Some(f) => {
                 let _ = writeln!(
                     s,
-                    "  first contact: {} ({}) at t = {:.2} s, {:.2} N",
-                    f.link, f.finger, f.t, f.force_n
+                    "  first contact: {} ({}) at t = {:.2} s, {}",
+                    f.link,
+                    f.finger,
+                    f.t,
+                    f.reading()
                 );
             }
             None => {
@@ -477,7 +477,7 @@ pub fn describe(t: &Trial) -> String {
             }
         );
         for r in &x.replans {
-            let _ = writeln!(s, "    {} touched at t = {:.2} s; alpha {:.3}; goal [{:.1}, {:.1}, {:.1}] -> [{:.1}, {:.1}, {:.1}] mm", r.touch.link, r.touch.t, r.alpha, r.goal_before[0] * 1e3, r.goal_before[1] * 1e3, r.goal_before[2] * 1e3, r.goal_after[0] * 1e3, r.goal_after[1] * 1e3, r.goal_after[2] * 1e3);
+            let _ = writeln!(s, "    {} touched at t = {:.2} s ({}); alpha {:.3}; goal [{:.1}, {:.1}, {:.1}] -> [{:.1}, {:.1}, {:.1}] mm", r.touch.link, r.touch.t, r.touch.reading(), r.alpha, r.goal_before[0] * 1e3, r.goal_before[1] * 1e3, r.goal_before[2] * 1e3, r.goal_after[0] * 1e3, r.goal_after[1] * 1e3, r.goal_after[2] * 1e3);
         }
         let _ = writeln!(
             s,
@@ -558,6 +558,19 @@ pub fn describe(t: &Trial) -> String {
             peaks.join(", ")
         }
     );
+    if !ph.self_contacts.is_empty() {
+        let pairs: Vec<String> = ph
+            .self_contacts
+            .iter()
+            .map(|(p, f)| format!("{} {f:.1} N", p.replace('|', "/")))
+            .collect();
+        let _ = writeln!(
+            s,
+            "  fingers touched each other: {} (deepest {:.1} mm)",
+            pairs.join(", "),
+            ph.max_penetration_m.get("hand").copied().unwrap_or(0.0) * 1e3
+        );
+    }
     let _ = writeln!(
         s,
         "  object while closing: moved {:.1} mm, peak speed {:.3} m/s",

@@ -167,6 +167,9 @@ pub struct HandModel {
     pub palm_pad: usize,
     /// Minimum normal force for a tactile cell to report contact, N.
     pub tactile_threshold_n: f32,
+    /// Rise of a finger joint's motor torque over its tare that the controller reads as a touch
+    /// during an approach, N·m (links without a pad are felt this way).
+    pub joint_torque_threshold_nm: f32,
     /// Motor gains per actuated joint (index = JointId; unused for others).
     pub gains: Vec<Gains>,
     /// Clutches (empty for hands without one).
@@ -195,6 +198,8 @@ struct RawHand {
     palm_pad: String,
     #[serde(default = "d_thresh")]
     tactile_threshold_n: f32,
+    #[serde(default = "d_torque_thresh")]
+    joint_torque_threshold_nm: f32,
     #[serde(default)]
     gains: Gains,
     #[serde(default)]
@@ -204,6 +209,9 @@ struct RawHand {
 }
 fn d_thresh() -> f32 {
     0.2
+}
+fn d_torque_thresh() -> f32 {
+    0.1
 }
 
 #[derive(Deserialize)]
@@ -413,6 +421,13 @@ impl HandModel {
                 "must be a finite number >= 0",
             ));
         }
+        if !(raw.joint_torque_threshold_nm.is_finite() && raw.joint_torque_threshold_nm > 0.0) {
+            return Err(Error::invalid(
+                &hand_json,
+                "joint_torque_threshold_nm",
+                "must be a finite number > 0",
+            ));
+        }
         // Gains.
         let mut gains = vec![raw.gains; tree.joints.len()];
         for (n, g) in &raw.joint_gains {
@@ -561,6 +576,7 @@ impl HandModel {
             pads,
             palm_pad,
             tactile_threshold_n: raw.tactile_threshold_n,
+            joint_torque_threshold_nm: raw.joint_torque_threshold_nm,
             gains,
             clutches,
             preshapes,

@@ -8,7 +8,7 @@
 //! the bodies).
 
 use super::world::{ColliderTag, SimWorld};
-use crate::model::HandModel;
+use crate::model::{HandModel, LinkId};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -203,24 +203,53 @@ pub fn pad_reading(hand: &HandModel, pad: usize, contacts: &[HandContact]) -> Ve
     cells
 }
 
-/// Count of touching contact points between two hand colliders (must always be 0).
-pub fn hand_self_contacts(w: &SimWorld) -> usize {
-    let mut n = 0;
+/// A touching pair of hand links of different real fingers (the thumb over the fingers, two
+/// fingertips meeting).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SelfContact {
+    /// The two links, lower id first.
+    pub links: (LinkId, LinkId),
+    /// Touching manifold points.
+    pub points: usize,
+    /// Largest point normal force, N.
+    pub force_n: f32,
+    /// Geometric penetration depth, m (> 0: overlapping).
+    pub depth_m: f32,
+}
+
+/// Every touching pair of hand links now, ordered by link ids.
+pub fn hand_self_pairs(w: &SimWorld) -> Vec<SelfContact> {
+    let dt = w.pw.integration_parameters.dt;
+    let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
-        if let (Some(ColliderTag::Hand(_)), Some(ColliderTag::Hand(_))) =
+        if let (Some(ColliderTag::Hand(a)), Some(ColliderTag::Hand(b))) =
             (tag(w, pair.collider1), tag(w, pair.collider2))
         {
-            n += pair
-                .solver_manifolds()
-                .iter()
-                .map(|m| {
-                    m.points
-                        .iter()
-                        .filter(|p| p.dist <= 0.0 || p.data.impulse > 0.0)
-                        .count()
-                })
-                .sum::<usize>();
+            let mut points = 0;
+            let mut force_n = 0.0f32;
+            for m in pair.solver_manifolds() {
+                for p in &m.points {
+                    if p.dist <= 0.0 || p.data.impulse > 0.0 {
+                        points += 1;
+                        force_n = force_n.max(p.data.impulse / dt);
+                    }
+                }
+            }
+            if points > 0 {
+                out.push(SelfContact {
+                    links: (a.min(b), a.max(b)),
+                    points,
+                    force_n,
+                    depth_m: penetration(w, pair.collider1, pair.collider2),
+                });
+            }
         }
     }
-    n
+    out.sort_by_key(|x| x.links);
+    out
+}
+
+/// Count of touching contact points between hand links (different fingers).
+pub fn hand_self_contacts(w: &SimWorld) -> usize {
+    hand_self_pairs(w).iter().map(|p| p.points).sum()
 }

@@ -3,8 +3,9 @@
 //! the hand closed. Read from the same Rapier contacts as everything else; never given to the
 //! controller.
 
-use super::contacts::HandContact;
+use super::contacts::{hand_self_pairs, HandContact};
 use super::world::SimWorld;
+use crate::model::HandModel;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -13,7 +14,8 @@ use std::collections::BTreeMap;
 pub struct PhysicsRecord {
     /// Largest total hand contact force on each body in any step, N.
     pub peak_contact_force_n: BTreeMap<String, f32>,
-    /// Deepest geometric penetration of a hand link into each body in any step, m.
+    /// Deepest geometric penetration of a hand link into each body in any step, m (`hand`:
+    /// two hand links of different fingers into each other).
     pub max_penetration_m: BTreeMap<String, f32>,
     /// How far the object moved between the start and the end of closing, m.
     pub object_displacement_close_m: f32,
@@ -29,6 +31,10 @@ pub struct PhysicsRecord {
     /// Largest wrist torque the arm applied, N·m.
     #[serde(default)]
     pub peak_wrist_torque_nm: f32,
+    /// Links of different fingers that touched each other (`"thumb_dist|index_mid"`, names in
+    /// order), with the pair's largest point force, N.
+    #[serde(default)]
+    pub self_contacts: BTreeMap<String, f32>,
 }
 
 /// Accumulates a [`PhysicsRecord`] step by step.
@@ -42,9 +48,17 @@ pub struct Monitor {
 impl Monitor {
     /// Observes the world after a step; `contacts` are the step's hand contacts with anything
     /// (`contacts::hand_contacts_any`, read once per step by the caller).
-    pub fn observe(&mut self, w: &SimWorld, contacts: &[HandContact]) {
+    pub fn observe(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) {
         let (f, t) = w.wrist_wrench();
         let r = &mut self.record;
+        for c in hand_self_pairs(w) {
+            let name = |l| hand.tree.link_ref(l).name.as_str();
+            let key = format!("{}|{}", name(c.links.0), name(c.links.1));
+            let p = r.self_contacts.entry(key).or_insert(0.0);
+            *p = p.max(c.force_n);
+            let d = r.max_penetration_m.entry("hand".into()).or_insert(0.0);
+            *d = d.max(c.depth_m);
+        }
         r.peak_wrist_force_n = r.peak_wrist_force_n.max(f.length());
         r.peak_wrist_torque_nm = r.peak_wrist_torque_nm.max(t.length());
         let mut force: BTreeMap<&str, f32> = BTreeMap::new();
@@ -73,11 +87,11 @@ impl Monitor {
     }
 
     /// Observes a step while closing (object speed), then [`Monitor::observe`].
-    pub fn observe_closing(&mut self, w: &SimWorld, contacts: &[HandContact]) {
+    pub fn observe_closing(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) {
         let v = w.pw.bodies[w.object].linvel().length();
         let r = &mut self.record;
         r.object_peak_speed_close_m_s = r.object_peak_speed_close_m_s.max(v);
-        self.observe(w, contacts);
+        self.observe(hand, w, contacts);
     }
 
     /// Marks the end of closing.

@@ -11,7 +11,7 @@ use super::params::SimParams;
 use crate::error::{Error, Result};
 use crate::math::{rotation_arc, Pose, Vec3};
 use crate::model::urdf::{Geometry, JointKind, KinematicTree, Shape};
-use crate::model::{HandModel, JointId, LinkId, ObjectModel};
+use crate::model::{FingerId, HandModel, JointId, LinkId, ObjectModel};
 use rapier3d::prelude::*;
 
 /// Collision group of hand colliders.
@@ -138,6 +138,31 @@ fn body_mass_properties(tree: &KinematicTree, members: &[(LinkId, Pose)]) -> Mas
     }
     total
 }
+
+/// Collision groups of a hand link: the hand touches the object and fixtures, and links of
+/// different real fingers touch each other (the thumb closing over the fingers, two fingertips
+/// meeting), as on the real hands. Links of one finger never do (adjacent links share a joint
+/// whose collision shapes overlap at the axis), nor do the palm and the fingers, which are
+/// mounted on it.
+fn hand_groups(hand: &HandModel, link: LinkId) -> InteractionGroups {
+    let palm = hand.finger_of(hand.palm);
+    let finger = hand.finger_of(link);
+    let bit = |f: usize| Group::from_bits_truncate(1u32 << (FIRST_FINGER_BIT + f as u32).min(31));
+    let mut memberships = HAND_GROUP;
+    let mut filter = OBJECT_GROUP | FIXTURE_GROUP;
+    if let Some(f) = finger.filter(|f| Some(*f) != palm) {
+        memberships |= bit(f.0);
+        for (o, _) in hand.fingers.iter().enumerate() {
+            if o != f.0 && Some(FingerId(o)) != palm {
+                filter |= bit(o);
+            }
+        }
+    }
+    InteractionGroups::new(memberships, filter, InteractionTestMode::And)
+}
+
+/// Bit of the first finger's collision group (bits 0–2 are hand, object, fixtures).
+const FIRST_FINGER_BIT: u32 = 3;
 
 /// What carries the hand.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -275,6 +300,27 @@ impl SimWorld {
             .and_then(|h| self.pw.multibody_joints.get(h))
             .and_then(|(mb, id)| mb.link(id).map(|l| mb.joint_velocity(l)[0]))
             .unwrap_or(0.0)
+    }
+
+    /// The torque (N·m; N for a prismatic joint) a hand joint's motor controller commands now:
+    /// its PD law `k·(q* − q) + c·(q̇* − q̇)` clamped to its force limit, the figure a real
+    /// controller reads as motor current. `None` for joints without a motor (mimic followers).
+    /// Rapier does not write multibody motor impulses back (rapier-notes §5), so the law is
+    /// evaluated on the joint state.
+    pub fn joint_motor_torque(&self, j: JointId) -> Option<f32> {
+        let h = self.hand.joint[j.0]?;
+        let (mb, id) = self.pw.multibody_joints.get(h)?;
+        let link = mb.link(id)?;
+        let data = &link.joint().data;
+        let ax = axis_index(data);
+        if data.motor_axes.bits() & (1 << ax) == 0 {
+            return None;
+        }
+        let m = &data.motors[ax];
+        let q = link.joint().coords()[ax];
+        let v = mb.joint_velocity(link)[0];
+        let tau = m.stiffness * (m.target_pos - q) + m.damping * (m.target_vel - v);
+        Some(tau.clamp(-m.max_force, m.max_force))
     }
 
     /// World pose of a hand link.
@@ -436,11 +482,6 @@ fn build_hand(
     let world_t_link0 = tree.forward_kinematics(&zero, world_t_base);
     let wrist = pw.insert_body(RigidBodyBuilder::kinematic_position_based().pose(world_t_base));
     let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
-    let groups = InteractionGroups::new(
-        HAND_GROUP,
-        OBJECT_GROUP | FIXTURE_GROUP,
-        InteractionTestMode::And,
-    );
     for l in 0..n {
         if body_link[l].0 != l {
             continue;
@@ -461,7 +502,13 @@ fn build_hand(
         for &(k, btl) in &members {
             for s in &tree.link_ref(k).collisions {
                 pw.insert_collider(
-                    collider_for(s, btl, ColliderTag::Hand(k), groups, params.hand_friction),
+                    collider_for(
+                        s,
+                        btl,
+                        ColliderTag::Hand(k),
+                        hand_groups(hand, k),
+                        params.hand_friction,
+                    ),
                     Some(b),
                 );
             }

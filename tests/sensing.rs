@@ -1,0 +1,167 @@
+//! The robot feels through its sensors only: a palm-pad press on the known table is the
+//! table's (not a touch), the same press on an object is a palm touch, and a push on a link
+//! without a pad is felt as a joint-torque rise, never as a pad touch.
+use super::util::*;
+use graspmap::execute::sensing::{KnownFixtures, Senses, Sensor};
+use graspmap::math::{Pose, Quat, Vec3};
+use graspmap::model::{HandModel, ObjectModel};
+use graspmap::sim::close::hold_open;
+use graspmap::sim::contacts::hand_contacts_any;
+use graspmap::sim::{SimParams, SimWorld};
+
+fn object(name: &str) -> ObjectModel {
+    ObjectModel::load(&repo().join("objects").join(format!("{name}.urdf"))).unwrap()
+}
+
+/// A 20 x 20 x 200 mm post standing on the table (narrower than the Barrett finger spacing,
+/// taller than its fingers, so only the palm pad can land on its top).
+fn post() -> ObjectModel {
+    let d = setup("sensing_post");
+    let p = write(
+        &d,
+        "post.urdf",
+        r#"<robot name="post"><link name="body">
+<inertial><origin xyz="0 0 0.1"/><mass value="2"/><inertia ixx="0.007" ixy="0" ixz="0" iyy="0.007" iyz="0" izz="0.0001"/></inertial>
+<collision><origin xyz="0 0 0.1"/><geometry><box size="0.02 0.02 0.2"/></geometry></collision>
+</link></robot>"#,
+    );
+    ObjectModel::load(&p).unwrap()
+}
+
+/// Lowers the Barrett hand (wrap preshape: fingers straight), palm down, from 10 mm over the
+/// post's top at 5 cm/s until its palm pad reads more than 1 N; returns what the senses
+/// reported on the way and the largest palm-pad force seen.
+fn press_palm_down(
+    hand: &HandModel,
+    fixtures: &[(ObjectModel, Pose)],
+    object: &ObjectModel,
+    world_t_object: Pose,
+) -> (Vec<graspmap::execute::sensing::Felt>, f32) {
+    let params = SimParams::default();
+    // Palm +z (its normal) points down.
+    let world_t_palm = Pose::from_parts(
+        Vec3::new(0.0, 0.0, 0.21),
+        Quat::from_rotation_x(std::f32::consts::PI),
+    );
+    let base = world_t_palm * hand.base_t_palm().inverse();
+    let pre = hand.preshape("wrap").unwrap();
+    let mut w = SimWorld::build(
+        hand,
+        base,
+        &hand.tree.expand(&pre.open),
+        object,
+        world_t_object,
+        fixtures,
+        &params,
+    )
+    .unwrap();
+    hold_open(hand, &mut w, pre);
+    for _ in 0..60 {
+        w.drive_wrist(base);
+        w.step();
+    }
+    let mut senses = Senses::tare(hand, &w, KnownFixtures::new(fixtures));
+    let mut felt = Vec::new();
+    let mut peak: f32 = 0.0;
+    let mut p = world_t_palm;
+    for _ in 0..2000 {
+        p.translation.z -= 0.05 * params.dt;
+        w.drive_wrist(p * hand.base_t_palm().inverse());
+        w.step();
+        let contacts = hand_contacts_any(hand, &w);
+        let pad = contacts
+            .iter()
+            .filter(|c| c.pad.as_ref().is_some_and(|x| x.0 == "palm"))
+            .map(|c| c.force_n)
+            .sum::<f32>();
+        peak = peak.max(pad);
+        felt.extend(senses.feel(hand, &w, &contacts));
+        if pad > 1.0 {
+            break;
+        }
+    }
+    (felt, peak)
+}
+
+#[test]
+fn a_palm_press_on_a_known_fixture_is_not_a_touch_but_on_the_object_it_is() {
+    let hand = load_hand("barrett");
+    let table = (object("table"), Pose::IDENTITY);
+    let far = Pose::from_translation(Vec3::new(3.0, 3.0, 0.0));
+    // The post as a fixture (the robot knows it): pressing its top is not a touch.
+    let (felt, peak) = press_palm_down(
+        &hand,
+        &[table.clone(), (post(), Pose::IDENTITY)],
+        &object("small_block"),
+        far,
+    );
+    assert!(peak > 1.0, "the palm pad pressed the post ({peak} N)");
+    assert!(
+        felt.iter().all(|f| !(f.sensor == Sensor::Pad && f.palm)),
+        "a press on a known fixture must not be a palm touch: {felt:?}"
+    );
+    // The same post as the object (unknown to the robot): a palm touch.
+    let (felt, _) = press_palm_down(&hand, &[table], &post(), Pose::IDENTITY);
+    assert!(
+        felt.iter().any(|f| f.sensor == Sensor::Pad && f.palm),
+        "the palm pad on the object is a palm touch: {felt:?}"
+    );
+}
+
+#[test]
+fn known_fixture_distance_is_geometric() {
+    let k = KnownFixtures::new(&[(object("table"), Pose::IDENTITY)]);
+    assert_close(
+        k.distance_to(Vec3::new(0.1, 0.1, 0.0)),
+        0.0,
+        1e-5,
+        "on the top",
+    );
+    assert_close(
+        k.distance_to(Vec3::new(0.1, 0.1, 0.05)),
+        0.05,
+        1e-5,
+        "50 mm above",
+    );
+}
+
+#[test]
+fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
+    // Barrett Large Diameter with the can believed 5 cm off at 60 deg: f1's side meets the can
+    // first; f1 has no pad there, so only its joint torque can report it.
+    use graspmap::execute::trial::human_grasp_centre;
+    use graspmap::execute::{run_trial, ControllerParams, ObjectError, TrialSpec};
+    let hand = load_hand("barrett");
+    let human = load_hand("human");
+    let sc = graspmap::model::Scene::load(&repo().join("scenes/large_diameter.json")).unwrap();
+    let err = ObjectError::parse("5cm@60deg").unwrap();
+    let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
+    let t = run_trial(
+        &hand,
+        &sc,
+        &spec,
+        human_grasp_centre(Some(&human), sc.grasp),
+        &SimParams::default(),
+        &ControllerParams::default(),
+    )
+    .unwrap();
+    let e = t.execution.unwrap();
+    let first = e.first_touch.expect("something was felt");
+    assert_eq!(first.sensor, Sensor::JointTorque, "{first:?}");
+    assert_eq!(first.finger, "f1", "{first:?}");
+    assert!(!e.replans.is_empty(), "a finger touch replans");
+    let pad_links: Vec<String> = hand
+        .pads
+        .iter()
+        .map(|p| hand.tree.link_ref(p.link).name.clone())
+        .collect();
+    for r in &e.replans {
+        if r.touch.sensor == Sensor::Pad {
+            assert!(pad_links.contains(&r.touch.link), "{:?}", r.touch);
+        }
+        assert!(
+            !r.touch.palm,
+            "a palm touch ends the loop, it never replans"
+        );
+    }
+}
