@@ -32,6 +32,9 @@ fn main() {
         .split(',')
         .map(|s| s.parse().unwrap())
         .collect();
+    let xsteps: Vec<f32> = std::env::var("XSTEPS")
+        .map(|v| v.split(',').map(|s| s.parse().unwrap()).collect())
+        .unwrap_or_else(|_| steps.clone());
     let mut results = vec![];
     if a[1] == "human" {
         let human = HandModel::load(Path::new("hands/human")).unwrap();
@@ -60,7 +63,8 @@ fn main() {
         let sc = Scene::load(Path::new(&format!("scenes/{}.json", a[3]))).unwrap();
         let hc = graspmap::execute::trial::human_grasp_centre(Some(&human), sc.grasp);
         let base = hand.mapping[&sc.grasp].grasp_centre_m;
-        for &x in &steps {
+        let volar = hand.mapping[&sc.grasp].volar;
+        for &x in &xsteps {
             for &y in &steps {
                 for &z in &zsteps {
                     let e = hand.mapping.get_mut(&sc.grasp).unwrap();
@@ -73,18 +77,24 @@ fn main() {
                     for div in [1.0, 2.0] {
                         let sim = SimParams {
                             dt: sim.dt / div,
-                            ..sim.clone()
+                            ..sim
                         };
                         let Ok(t) =
                             run_trial(&hand, &sc, &spec, hc, &sim, &ControllerParams::default())
                         else {
                             continue;
                         };
+                        if t.physics.start_penetration_m > 0.0005 {
+                            score -= 100;
+                            continue;
+                        }
                         let f = t.fingers_in_contact();
                         let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
                         let shove = t.physics.object_displacement_close_m;
-                        score +=
-                            f.len() as i32 + if held { 4 } else { 0 } - (shove > 0.01) as i32 * 2;
+                        // A volar grasp ends on the palm (SPEC §1): no palm, no credit for it.
+                        let palm = volar && f.iter().any(|x| x == "palm");
+                        score += f.len() as i32 + if held { 4 } else { 0 } + palm as i32 * 3
+                            - (shove > 0.01) as i32 * 2;
                         if fingers.is_empty() {
                             fingers = f;
                         } else if fingers != f {
@@ -96,7 +106,7 @@ fn main() {
             }
         }
     }
-    results.sort_by(|p, q| q.0.cmp(&p.0));
+    results.sort_by_key(|r| std::cmp::Reverse(r.0));
     for r in results.iter().take(12) {
         println!(
             "score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}",

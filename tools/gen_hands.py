@@ -207,6 +207,17 @@ def finger_chain(u, p, parent, base_xyz, segs, radius, flex_axis, joints, mass_p
         prev, xyz = link, (0, 0, length)
 
 
+# Karlsruhe choices that make it wrap (issue «Physically faithful grasps»): the index/middle MCP
+# flexes to 90 deg as the ARMAR-III fingers' J0 does (the SVH stops at 45.8 deg, which with a
+# 15 mm thick palm leaves a 66 mm can untouched by the proximal phalanges); the thumb leans 15 deg
+# towards the index side (the SVH opposition axis pitch) rather than 34 deg, and its opposition
+# turns the flexion plane up to 90 deg, so the thumb closes in front of the palm, opposed to the
+# fingers, instead of over the can's end.
+MCP_MAX = 1.5708
+THUMB_LEAN = -0.60
+OPP_MAX = 0.9879
+
+
 def karlsruhe():
     u = Urdf("karlsruhe_hand", """Karlsruhe hand (5 fingers, 8 actuated DOF), a surrogate built on the Schunk SVH numbers
 [hands.md §2.2] (the SVH descends from the FZI/KIT Karlsruhe hand; the fluidic original has no
@@ -230,10 +241,10 @@ Masses: palm 0.80 kg, digits by length (about 1.3 kg in all, the SVH datasheet f
     ax = (-1, 0, 0)  # + flexes towards the palm side (+y)
     m = 1.0  # kg per m of phalanx
     finger_chain(u, "index", "base", (-0.025, 0, 0.110), [("index_prox", 0.04804), ("index_mid", 0.026), ("index_dist", 0.022)],
-                 0.0095, ax, [("index_proximal", 0, 0.79849, 0.6, None), ("index_distal", 0, 1.334, 0.6, None),
+                 0.0095, ax, [("index_proximal", 0, MCP_MAX, 0.6, None), ("index_distal", 0, 1.334, 0.6, None),
                               ("index_dip", 0, 1.394, 0.6, ("index_distal", 1.0450))], m)
     finger_chain(u, "middle", "base", (0, 0, 0.110), [("middle_prox", 0.05004), ("middle_mid", 0.032), ("middle_dist", 0.024)],
-                 0.0095, ax, [("middle_proximal", 0, 0.79849, 0.6, None), ("middle_distal", 0, 1.334, 0.6, None),
+                 0.0095, ax, [("middle_proximal", 0, MCP_MAX, 0.6, None), ("middle_distal", 0, 1.334, 0.6, None),
                               ("middle_dip", 0, 1.334, 0.6, ("middle_distal", 1.0454))], m)
     finger_chain(u, "ring", "base", (0.0223, 0, 0.103), [("ring_prox", 0.05004), ("ring_mid", 0.032), ("ring_dist", 0.022)],
                  0.009, ax, [("ring", 0, 0.98175, 0.6, None), ("ring_pip", 0, 1.334, 0.6, ("ring", 1.3588)),
@@ -244,8 +255,8 @@ Masses: palm 0.80 kg, digits by length (about 1.3 kg in all, the SVH datasheet f
     # Thumb: opposition about its own long axis (rotates the flexion plane from across the palm
     # surface towards the palm front), then a planar flexion chain.
     u.link("thumb_base", 0.08, capsule_like(0.011, 0.04596, tip=False))
-    u.joint("thumb_opposition", "revolute", "base", "thumb_base", (-0.030, 0.008, 0.030), (0, -0.60, 0), (0, 0, 1),
-            0, 0.9879, 1.0, 1.5, comment="thumb opposition (SVH Thumb_Opposition range)")
+    u.joint("thumb_opposition", "revolute", "base", "thumb_base", (-0.030, 0.008, 0.030), (0, THUMB_LEAN, 0), (0, 0, 1),
+            0, OPP_MAX, 1.0, 1.5, comment="thumb opposition about the thumb's own axis: 0 flexes across the palm, pi/2 straight out in front of it")
     finger_chain(u, "thumb", "thumb_base", (0, 0, 0.04596), [("thumb_prox", 0.0485), ("thumb_mid", 0.030), ("thumb_dist", 0.025)],
                  0.0105, (0, 1, 0), [("thumb_flexion", 0, 0.9704, 1.0, None), ("thumb_j3", 0, 0.98506, 1.0, ("thumb_flexion", 1.01511)),
                                      ("thumb_j4", 0, 1.406, 1.0, ("thumb_flexion", 1.44889))], 1.2)

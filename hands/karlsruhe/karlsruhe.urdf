@@ -49,7 +49,7 @@ Masses: palm 0.80 kg, digits by length (about 1.3 kg in all, the SVH datasheet f
     <parent link="base"/><child link="index_prox"/>
     <origin xyz="-0.025 0 0.11" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="0" upper="0.79849" effort="0.6" velocity="1.5"/>
+    <limit lower="0" upper="1.5708" effort="0.6" velocity="1.5"/>
   </joint>
   <link name="index_mid">
     <inertial><origin xyz="0 0 0.013" rpy="0 0 0"/><mass value="0.026"/><inertia ixx="3.5321e-06" ixy="0.0000e+00" ixz="0.0000e+00" iyy="3.5321e-06" iyz="0.0000e+00" izz="9.3757e-07"/></inertial>
@@ -95,7 +95,7 @@ Masses: palm 0.80 kg, digits by length (about 1.3 kg in all, the SVH datasheet f
     <parent link="base"/><child link="middle_prox"/>
     <origin xyz="0 0 0.11" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="0" upper="0.79849" effort="0.6" velocity="1.5"/>
+    <limit lower="0" upper="1.5708" effort="0.6" velocity="1.5"/>
   </joint>
   <link name="middle_mid">
     <inertial><origin xyz="0 0 0.016" rpy="0 0 0"/><mass value="0.032"/><inertia ixx="5.8621e-06" ixy="0.0000e+00" ixz="0.0000e+00" iyy="5.8621e-06" iyz="0.0000e+00" izz="1.1670e-06"/></inertial>
@@ -229,7 +229,7 @@ Masses: palm 0.80 kg, digits by length (about 1.3 kg in all, the SVH datasheet f
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.011"/></geometry></visual>
     <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.011"/></geometry></collision>
   </link>
-  <!-- thumb opposition (SVH Thumb_Opposition range) -->
+  <!-- thumb opposition about the thumb's own axis: 0 flexes across the palm, pi/2 straight out in front of it -->
   <joint name="thumb_opposition" type="revolute">
     <parent link="base"/><child link="thumb_base"/>
     <origin xyz="-0.03 0.008 0.03" rpy="0 -0.6 0"/>

@@ -387,14 +387,16 @@ fn plan_frame(
 ) -> (Pose, Approach, Vec3, Vec3) {
     let palm = task.believed_world_t_object * task.object_t_palm;
     let (approach, a) = approach_for(palm.rotation * Vec3::Z, cp.side_angle_deg);
-    let mut goal = palm.translation;
-    if !entry.volar {
-        // p − δ, generalised: put the robot's grasp centre (palm frame: xy offset, z = δ, so
-        // the fingertips, not the palm, meet the object) where the human's grasp centre was.
-        let d =
-            crate::math::vec3(task.human_grasp_centre_m) - crate::math::vec3(entry.grasp_centre_m);
-        goal += palm.rotation * d;
+    // p − δ, generalised: put the robot's grasp centre (palm frame: xy offset, z = δ, so the
+    // fingertips, not the palm, meet the object) where the human's grasp centre was. Volar
+    // grasps end on a palm contact, so only the xy part moves their approach line: a hand
+    // whose fingers wrap far from its palm centre (Karlsruhe) meets the object there.
+    let mut d =
+        crate::math::vec3(task.human_grasp_centre_m) - crate::math::vec3(entry.grasp_centre_m);
+    if entry.volar {
+        d.z = 0.0;
     }
+    let goal = palm.translation + palm.rotation * d;
     (palm, approach, a, goal)
 }
 
