@@ -211,7 +211,7 @@ pub enum Command {
         /// Scenes folder.
         #[arg(long, default_value = "scenes")]
         scenes_dir: PathBuf,
-        /// Worker threads (default: all cores).
+        /// Worker threads: 0 = one per core; more than the cores is capped to them.
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
@@ -291,6 +291,10 @@ pub struct RunArgs {
     /// Skip the hold test.
     #[arg(long)]
     pub no_hold: bool,
+    /// Override a simulation or controller parameter (sweeps/README.md), e.g. --param dt=0.002;
+    /// repeatable.
+    #[arg(long = "param", value_name = "KEY=VALUE")]
+    pub params: Vec<String>,
     /// Folder to write trial.json and plan.json into.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -304,7 +308,7 @@ pub struct RunArgs {
 pub struct SweepArgs {
     /// Sweep spec (sweeps/README.md); default: the embedded sweeps/default.json.
     pub spec: Option<PathBuf>,
-    /// Worker threads (default: all cores).
+    /// Worker threads: 0 = one per core; more than the cores is capped to them.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Output folder (default: `results/<spec name>`).

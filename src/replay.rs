@@ -157,24 +157,26 @@ pub struct Replayed {
     pub version_notes: Vec<String>,
 }
 
-/// A private folder that is removed when dropped, on success and on every error path.
-struct TempDir(PathBuf);
+/// A private folder (random name, created exclusively, mode 0700) removed when dropped, on
+/// success and on every error path.
+struct TempDir(tempfile::TempDir);
 
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+impl TempDir {
+    fn path(&self) -> &Path {
+        self.0.path()
     }
 }
 
 /// Extracts the attachments into a private folder with their repository layout.
-fn extract(log: &TrialLog, tag: &str) -> Result<TempDir> {
+fn extract(log: &TrialLog) -> Result<TempDir> {
     let p = &log.path;
-    let dir = TempDir(std::env::temp_dir().join(format!(
-        "graspmap-replay-{}-{:x}",
-        std::process::id(),
-        crate::math::fnv1a(&[p.display().to_string().as_bytes(), tag.as_bytes()])
-    )));
-    let _ = std::fs::remove_dir_all(&dir.0);
+    let tmp = std::env::temp_dir();
+    let dir = TempDir(
+        tempfile::Builder::new()
+            .prefix("graspmap-replay-")
+            .tempdir_in(&tmp)
+            .map_err(|e| io_err(&tmp, e))?,
+    );
     for (name, data) in &log.attachments {
         if name.contains("..") || name.starts_with('/') {
             return Err(Error::parse(
@@ -182,7 +184,7 @@ fn extract(log: &TrialLog, tag: &str) -> Result<TempDir> {
                 format!("attachment name '{name}' is not a relative path"),
             ));
         }
-        let f = dir.0.join(name);
+        let f = dir.path().join(name);
         if let Some(parent) = f.parent() {
             std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
         }
@@ -230,13 +232,25 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
     if let Some(e) = changes.object_error {
         plan.object_error = e;
     }
-    let dir = extract(log, &changes.describe())?;
-    let logged_hands = dir.0.join("hands");
+    let dir = extract(log)?;
+    let logged_hands = dir.path().join("hands");
     // A what-if hand is read from the user's folder in place; the human hand, the scene and the
     // objects always come from the log.
+    // Errors in the extracted files name the log and the attachment, never the temp folder.
+    let in_log = |e: Error| -> Error {
+        let root = format!("{}/", dir.path().display());
+        let msg = e.to_string();
+        if msg.contains(&root) {
+            Error::parse(p, format!("attachment {}", msg.replace(&root, "")))
+        } else {
+            e
+        }
+    };
     let hand_dir = match (&changes.hand, &changes.hands_dir) {
         (Some(h), Some(hd)) => crate::model::hand::resolve_hand_dir(hd, h)?,
-        (Some(h), None) => crate::model::hand::resolve_hand_dir(&logged_hands, h)?,
+        (Some(h), None) => {
+            crate::model::hand::resolve_hand_dir(&logged_hands, h).map_err(in_log)?
+        }
         (None, _) => logged_hands.join(Path::new(&plan.hand).file_name().unwrap_or_default()),
     };
     if let Some(h) = &changes.hand {
@@ -245,8 +259,11 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
     let mut models = Models::from_dirs(
         &[(plan.hand.clone(), hand_dir)],
         &logged_hands.join(crate::model::models::HUMAN),
-    )?;
-    models.add_scene(&Models::scene_path(&dir.0.join("scenes"), &plan.scene)?)?;
+    )
+    .map_err(in_log)?;
+    Models::scene_path(&dir.path().join("scenes"), &plan.scene)
+        .and_then(|sc| models.add_scene(&sc))
+        .map_err(in_log)?;
     // An unchanged replay keeps the logged configuration; a what-if is a configuration of its
     // own, hashed over the one-trial spec it ran.
     let (spec_out, hash) = if changes.is_empty() {

@@ -210,6 +210,46 @@ fn run_with_bad_object_error_exits_2() {
 }
 
 #[test]
+fn run_param_changes_the_timestep_and_rejects_bad_keys() {
+    let d = setup("cli_run_param");
+    let out = d.join("t");
+    let (code, _, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/pinch.json",
+        "--hand",
+        "barrett",
+        "--no-hold",
+        "--param",
+        "dt=0.002",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("trial.json")).unwrap()).unwrap();
+    let dt = t["sim_time_s"].as_f64().unwrap() / t["steps"].as_f64().unwrap();
+    assert!((dt - 0.002).abs() < 1e-5, "simulated with dt {dt}");
+    for (p, why) in [
+        ("bogus=1", "unknown parameter 'bogus'"),
+        ("dt=-1", "dt must be > 0"),
+        ("dt", "expected KEY=VALUE"),
+    ] {
+        let (code, _, err) = graspmap(&[
+            "run",
+            "--scene",
+            "scenes/pinch.json",
+            "--hand",
+            "barrett",
+            "--param",
+            p,
+        ]);
+        assert_eq!(code, 2, "{p}: {err}");
+        assert!(err.contains(why), "{p}: {err}");
+    }
+}
+
+#[test]
 fn run_human_gives_the_reference() {
     let (code, text, err) = graspmap(&["run", "--scene", "scenes/pinch.json", "--hand", "human"]);
     assert_eq!(code, 0, "{err}");

@@ -303,9 +303,19 @@ fn object_error_parsing_and_bad_values() {
     assert!(
         (e.rho_m - 0.05).abs() < 1e-12 && (e.beta_rad - std::f64::consts::FRAC_PI_3).abs() < 1e-12
     );
-    assert_eq!(ObjectError::parse("50mm@1.0472").unwrap().rho_m, 0.05);
+    assert_eq!(ObjectError::parse("50mm@1.0472rad").unwrap().rho_m, 0.05);
     assert_eq!(ObjectError::parse("0").unwrap(), ObjectError::NONE);
-    for bad in ["nan@0", "5cm", "-1cm@0deg", "5cm@xdeg", "inf@0"] {
+    // Units are required: `5cm@60` once read as 60 rad (3438°), silently.
+    for bad in [
+        "nan@0",
+        "5cm",
+        "-1cm@0deg",
+        "5cm@xdeg",
+        "inf@0",
+        "5cm@60",
+        "0.05@60deg",
+        "2m@0deg",
+    ] {
         assert!(ObjectError::parse(bad).is_err(), "{bad} must be rejected");
     }
 }

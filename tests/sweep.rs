@@ -212,7 +212,7 @@ fn bad_sweep_inputs_give_clear_errors_and_leave_no_finished_trials() {
         ),
         (
             r#"{"version": 1, "name": "x", "hands": ["barrett"], "scenes": ["pinch"], "rho_m": [-1]}"#,
-            "finite",
+            "rho_m[0]: must be in [0, 1] m",
         ),
     ] {
         let p = write(&d, "bad.json", text);

@@ -9,6 +9,8 @@ mod dimensions;
 mod closing;
 // The binary: exit codes and messages.
 mod cli;
+// Bad inputs: clear errors, no panic, no hang, no input changed.
+mod corpus;
 // Mapped execution (Algorithm 1), human references, replanning, determinism.
 mod execute;
 // Replay, verify, inspect, export of MCAP trial logs.

@@ -172,7 +172,19 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     let (mut models, hand) = Models::with_hand(hands_dir, &a.hand)?;
     let scene = models.add_scene(&a.scene)?;
     let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
-    let o = crate::trial::run(&models, &spec, &Params::default())?;
+    let mut params = Params::default();
+    for p in &a.params {
+        let (k, v) = p
+            .split_once('=')
+            .ok_or_else(|| Error::Usage(format!("--param '{p}': expected KEY=VALUE")))?;
+        params
+            .set_str(k.trim(), v.trim())
+            .map_err(|e| Error::Usage(format!("--param '{p}': {e}")))?;
+    }
+    params
+        .validate()
+        .map_err(|e| Error::Usage(format!("--param: {e}")))?;
+    let o = crate::trial::run(&models, &spec, &params)?;
     let Some(trial) = &o.trial else {
         let why = match &o.status {
             Status::Failed { reason, .. } => reason.clone(),
@@ -227,6 +239,15 @@ pub(super) fn sweep(hands_dir: &Path, a: &SweepArgs) -> Result<i32> {
     };
     let t0 = std::time::Instant::now();
     let o = crate::sweep::run_sweep(&cfg)?;
+    if let (Some(sh), 0) = (shard, o.planned) {
+        eprintln!(
+            "note: shard {}/{} holds no trials: the sweep has {} trial(s), dealt round-robin to {} shards",
+            sh.k,
+            sh.n,
+            cfg.spec.count_trials(),
+            sh.n
+        );
+    }
     println!(
         "sweep '{}': {} trials in this run ({} run now, {} kept from before), {} failed, {:.1} s wall; results in {}",
         cfg.spec.name,
@@ -268,7 +289,7 @@ pub(super) fn converge(
     };
     let models = Models::load(hands_dir, scenes_dir, &spec.hands, &spec.scenes)?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(crate::sweep::run::worker_threads(threads))
         .build()
         .map_err(|e| Error::Usage(format!("thread pool: {e}")))?;
     let t0 = std::time::Instant::now();

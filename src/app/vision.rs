@@ -29,6 +29,12 @@ fn print_classification(
     );
     let rpy = crate::math::rpy_of(q);
     println!("grasp {g} (confidence {:.0} %), camera-to-hand orientation q = [{:.3}, {:.3}, {:.3}, {:.3}] (rpy [{:.1}, {:.1}, {:.1}] deg)", c.confidence * 100.0, c.orientation[0], c.orientation[1], c.orientation[2], c.orientation[3], rpy[0].to_degrees(), rpy[1].to_degrees(), rpy[2].to_degrees());
+    if c.confidence < 0.5 {
+        println!(
+            "  low confidence: under half of the {} nearest samples vote for it (chance is 1 in 6); treat the grasp as uncertain",
+            c.neighbours.len()
+        );
+    }
     for n in &c.neighbours {
         println!(
             "  neighbour {:>6}: grasp {:>2}, distance {:.4}",
@@ -169,7 +175,19 @@ fn eval(
     ann: bool,
     scenes_dir: &Path,
 ) -> Result<i32> {
+    if per_grasp == 0 || k == 0 {
+        return Err(Error::Usage(format!(
+            "vision eval: --per-grasp ({per_grasp}) and --k ({k}) must be >= 1"
+        )));
+    }
     let d = crate::vision::db::Database::load(db)?;
+    if k > d.classes.len() {
+        return Err(Error::Usage(format!(
+            "vision eval: --k {k} exceeds the {} samples of {}",
+            d.classes.len(),
+            db.display()
+        )));
+    }
     let models = human_and_scenes(hands_dir, scenes_dir)?;
     let postures = crate::vision::dataset::postures(&models)?;
     let human = &models.human;
@@ -183,16 +201,19 @@ fn eval(
             r.iter().map(|v| format!("{v:>4}")).collect::<String>()
         );
     }
-    let out = db.with_file_name("eval.json");
+    // The approximate search writes beside, never over, the exact-search evaluation.
+    let (json, svg) = if ann {
+        ("eval-lsh.json", "confusion-lsh.svg")
+    } else {
+        ("eval.json", "confusion.svg")
+    };
+    let out = db.with_file_name(json);
+    crate::error::write_atomic(&out, crate::error::to_json_pretty(&e, json)?.as_bytes())?;
     crate::error::write_atomic(
-        &out,
-        crate::error::to_json_pretty(&e, "eval.json")?.as_bytes(),
-    )?;
-    crate::error::write_atomic(
-        &db.with_file_name("confusion.svg"),
+        &db.with_file_name(svg),
         crate::vision::dataset::confusion_svg(&e).as_bytes(),
     )?;
-    println!("wrote {} and confusion.svg", out.display());
+    println!("wrote {} and {svg}", out.display());
     Ok(0)
 }
 
@@ -206,7 +227,7 @@ fn classify_image(
     crate::vision::dataset::Classification,
 )> {
     let d = crate::vision::db::Database::load(db)?;
-    let img = crate::vision::io::load_gray(image, d.width)?;
+    let img = crate::vision::io::load_hand_image(image, d.width)?;
     let lsh = ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
     let c = crate::vision::dataset::classify(
         &d,

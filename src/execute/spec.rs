@@ -25,7 +25,8 @@ impl ObjectError {
         yaw_rad: 0.0,
     };
 
-    /// Parses `5cm@60deg`, `0.05@1.047`, `50mm@60deg`, `0`; units: m (default), cm, mm; deg or rad (default).
+    /// Parses `5cm@60deg`, `0.05m@1.047rad`, `50mm@60deg`, `0`; units are required (m, cm, mm;
+    /// deg, rad): `5cm@60` is an error, not 60 rad. ρ in [0, 1] m.
     pub fn parse(s: &str) -> Result<ObjectError, String> {
         let s = s.trim();
         if s == "0" || s.eq_ignore_ascii_case("none") {
@@ -45,14 +46,17 @@ impl ObjectError {
                         .map_err(|_| format!("object error '{s}': bad number '{v}'"));
                 }
             }
-            t.parse::<f64>()
-                .map_err(|_| format!("object error '{s}': bad number '{t}'"))
+            let names: Vec<&str> = units.iter().map(|(u, _)| *u).collect();
+            Err(format!(
+                "object error '{s}': '{t}' needs a unit ({}), e.g. 5cm@60deg",
+                names.join(", ")
+            ))
         };
         let rho = num(r, &[("mm", 1e-3), ("cm", 1e-2), ("m", 1.0)])?;
         let beta = num(b, &[("deg", std::f64::consts::PI / 180.0), ("rad", 1.0)])?;
-        if !rho.is_finite() || !beta.is_finite() || rho < 0.0 {
+        if !(rho.is_finite() && (0.0..=1.0).contains(&rho) && beta.is_finite()) {
             return Err(format!(
-                "object error '{s}': rho must be finite and >= 0, beta finite"
+                "object error '{s}': rho must be in [0, 1] m and beta finite"
             ));
         }
         Ok(ObjectError {

@@ -216,6 +216,31 @@ impl Scene {
                 "needs finite position/look_at/up, 0 < fov_deg < 180 and a non-empty image size",
             ));
         }
+        {
+            // A view direction and an up vector not along it (else the image basis is NaN).
+            let d: Vec<f64> = (0..3).map(|i| c.look_at[i] - c.position[i]).collect();
+            let u = c.up;
+            let norm = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let cross = [
+                d[1] * u[2] - d[2] * u[1],
+                d[2] * u[0] - d[0] * u[2],
+                d[0] * u[1] - d[1] * u[0],
+            ];
+            if norm(&d) < 1e-6 || norm(&u) < 1e-9 || norm(&cross) < 1e-6 * norm(&d) * norm(&u) {
+                return Err(Error::invalid(
+                    path,
+                    "camera",
+                    "look_at must differ from position, and up must not be zero or along the view direction",
+                ));
+            }
+            if c.width > 4096 || c.height > 4096 {
+                return Err(Error::invalid(
+                    path,
+                    "camera",
+                    "width and height at most 4096 px",
+                ));
+            }
+        }
         // A scene starts at rest: the object may touch its fixtures but not overlap them.
         for (i, (f, fpose)) in fixtures.iter().enumerate() {
             let deepest = object

@@ -25,7 +25,7 @@ pub struct SweepConfig {
     pub scenes_dir: PathBuf,
     /// Output folder.
     pub out: PathBuf,
-    /// Worker threads (0 = all cores).
+    /// Worker threads (0 = all cores; capped at the cores, [`worker_threads`]).
     pub threads: usize,
     /// Only this shard.
     pub shard: Option<Shard>,
@@ -180,7 +180,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         todo.push((t.clone(), p));
     }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
+        .num_threads(worker_threads(cfg.threads))
         .build()
         .map_err(|e| Error::Usage(format!("thread pool: {e}")))?;
     let bar = if cfg.progress {
@@ -277,6 +277,18 @@ fn write_sweep_json(
 /// Joins shard folders into `out`: copies their trial records (and logs) and writes the report.
 /// Fails if a trial of the spec is missing or two shards disagree on the configuration.
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
+    // Inputs are never written: compare resolved paths, not spellings (`./s1/`, symlinks).
+    if let Ok(o) = std::fs::canonicalize(out) {
+        for d in shards {
+            if std::fs::canonicalize(d).is_ok_and(|c| c == o) {
+                return Err(Error::Usage(format!(
+                    "merge: --out {} is the shard folder {}; inputs are never overwritten: merge into a new folder",
+                    out.display(),
+                    d.display()
+                )));
+            }
+        }
+    }
     let mut spec: Option<SweepSpec> = None;
     let mut hash: Option<String> = None;
     let mut records: BTreeMap<usize, TrialRecord> = BTreeMap::new();
@@ -294,7 +306,7 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
             ));
         }
         spec = Some(s);
-        hash = Some(h);
+        hash = Some(h.clone());
         let mut files: Vec<PathBuf> = std::fs::read_dir(d.join("trials"))
             .map_err(|e| io_err(&d.join("trials"), e))?
             .filter_map(|e| e.ok())
@@ -304,6 +316,16 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
         files.sort();
         for f in files {
             let r: TrialRecord = crate::error::read_json(&f)?;
+            if r.config_hash != h {
+                return Err(Error::invalid(
+                    &f,
+                    "config_hash",
+                    format!(
+                        "record of configuration {} in a shard of configuration {h} (left from an older run? re-run that shard with --resume)",
+                        r.config_hash
+                    ),
+                ));
+            }
             records.insert(r.plan.index, r);
         }
     }
@@ -343,4 +365,17 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
     write_sweep_json(out, &spec, hash.as_ref(), None)?;
     write_report(out, &spec, &recs)?;
     Ok(recs.len())
+}
+
+/// The number of worker threads for a request: 0 = one per core; a request above the machine's
+/// available parallelism is capped to it (physics trials are CPU-bound: more threads than cores
+/// only add memory and switching), with a warning on stderr.
+pub fn worker_threads(requested: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if requested > cores {
+        eprintln!("warning: --threads {requested} capped to the {cores} available cores");
+        cores
+    } else {
+        requested
+    }
 }

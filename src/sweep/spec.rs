@@ -74,7 +74,27 @@ pub struct SweepSpec {
     /// conditions defines the trials; ids and reports name the values.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub param_grid: BTreeMap<String, Vec<Value>>,
+    /// Refuse a spec that expands to more trials than this (default [`DEFAULT_MAX_TRIALS`]):
+    /// specs are counted before they are expanded, so a typo cannot exhaust memory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_trials: Option<u64>,
 }
+
+/// The largest sweep a spec may expand to unless it sets `max_trials`.
+pub const DEFAULT_MAX_TRIALS: u64 = 100_000;
+/// Bounds of a sweep's pose errors: beyond a metre the robot is not imitating a grasp of this
+/// object at all, and a label of more digits than a file name allows would follow.
+const MAX_RHO_M: f64 = 1.0;
+const MAX_DIRECTIONS: usize = 3600;
+
+/// One object-pose condition of a spec and the entry that produced it (for error messages).
+struct Condition {
+    label: String,
+    class: String,
+    err: ObjectError,
+    source: String,
+}
+
 fn six() -> usize {
     6
 }
@@ -104,34 +124,74 @@ impl SweepSpec {
                 "need at least one hand and one scene".into(),
             );
         }
-        if s.rho_m.iter().any(|r| !r.is_finite() || *r < 0.0)
-            || s.yaw_errors_deg.iter().any(|y| !y.is_finite())
-        {
-            return bad(
-                "rho_m/yaw_errors_deg",
-                "values must be finite (rho >= 0)".into(),
-            );
+        for (i, r) in s.rho_m.iter().enumerate() {
+            if !(r.is_finite() && (0.0..=MAX_RHO_M).contains(r)) {
+                return bad(
+                    &format!("rho_m[{i}]"),
+                    format!("must be in [0, {MAX_RHO_M}] m, got {r}"),
+                );
+            }
+        }
+        for (i, y) in s.yaw_errors_deg.iter().enumerate() {
+            if !(y.is_finite() && (-180.0..=180.0).contains(y)) {
+                return bad(
+                    &format!("yaw_errors_deg[{i}]"),
+                    format!("must be in [-180, 180] deg, got {y}"),
+                );
+            }
         }
         if !s.rho_m.is_empty() && s.directions == 0 {
             return bad("directions", "must be >= 1 when rho_m is given".into());
         }
-        if !(s.random.rho_max_m.is_finite()
-            && s.random.rho_max_m >= 0.0
-            && s.random.yaw_max_deg.is_finite())
-        {
+        if s.directions > MAX_DIRECTIONS {
             return bad(
-                "random",
-                "rho_max_m must be finite and >= 0, yaw_max_deg finite".into(),
+                "directions",
+                format!("must be at most {MAX_DIRECTIONS}, got {}", s.directions),
+            );
+        }
+        if !(s.random.rho_max_m.is_finite() && (0.0..=MAX_RHO_M).contains(&s.random.rho_max_m)) {
+            return bad(
+                "random.rho_max_m",
+                format!("must be in [0, {MAX_RHO_M}] m, got {}", s.random.rho_max_m),
+            );
+        }
+        if !(s.random.yaw_max_deg.is_finite() && (0.0..=180.0).contains(&s.random.yaw_max_deg)) {
+            return bad(
+                "random.yaw_max_deg",
+                format!("must be in [0, 180] deg, got {}", s.random.yaw_max_deg),
             );
         }
         if s.repeats == 0 {
             return bad("repeats", "must be >= 1".into());
         }
-        if s.name.is_empty() || s.name.contains(['/', '\\']) {
-            return bad("name", "must be a non-empty folder name".into());
+        // The name becomes a folder under results/: one plain path segment, never `.`/`..`.
+        let plain = |c: char| c.is_ascii_alphanumeric() || "-_.".contains(c);
+        if s.name.is_empty()
+            || s.name.len() > 100
+            || s.name.chars().all(|c| c == '.')
+            || !s.name.chars().all(plain)
+        {
+            return bad(
+                "name",
+                format!(
+                    "'{}' is not a folder name: use 1-100 of A-Z a-z 0-9 - _ . (not only dots)",
+                    s.name
+                ),
+            );
         }
         s.check_params(path)?;
-        if s.trials().is_empty() {
+        s.check_ids(path)?;
+        let n = s.count_trials();
+        let max = s.max_trials.unwrap_or(DEFAULT_MAX_TRIALS);
+        if n > max {
+            return bad(
+                "max_trials",
+                format!(
+                    "the spec expands to {n} trials, more than {max}; set \"max_trials\" if you mean it"
+                ),
+            );
+        }
+        if n == 0 {
             return bad(
                 "conditions",
                 "the spec yields no trials (no error excluded and no rho/yaw/random conditions)"
@@ -228,44 +288,112 @@ impl SweepSpec {
             .expect("the embedded default sweep is valid")
     }
 
-    /// Expands the spec into trials, in a fixed order: hand, scene, condition, grid point,
-    /// repeat.
-    pub fn trials(&self) -> Vec<TrialSpec> {
-        let points = self.grid_points();
-        let mut conds: Vec<(String, String, ObjectError)> = Vec::new();
+    /// The spec's fixed object-pose conditions (no error, ρ × β, yaw), each with the entry that
+    /// produced it.
+    fn conditions(&self) -> Vec<Condition> {
+        let mut conds = Vec::new();
         if self.include_no_error {
-            conds.push(("none".into(), "none".into(), ObjectError::NONE));
+            conds.push(Condition {
+                label: "none".into(),
+                class: "none".into(),
+                err: ObjectError::NONE,
+                source: "include_no_error".into(),
+            });
         }
-        for &rho in &self.rho_m {
+        for (i, &rho) in self.rho_m.iter().enumerate() {
             for k in 0..self.directions {
                 let beta = 2.0 * std::f64::consts::PI * k as f64 / self.directions as f64;
-                let label = format!("rho{:.0}mm_beta{:.0}deg", rho * 1e3, beta.to_degrees());
-                conds.push((
-                    label,
-                    format!("rho{:.0}mm", rho * 1e3),
-                    ObjectError {
+                conds.push(Condition {
+                    label: format!("rho{:.0}mm_beta{:.0}deg", rho * 1e3, beta.to_degrees()),
+                    class: format!("rho{:.0}mm", rho * 1e3),
+                    err: ObjectError {
                         rho_m: rho,
                         beta_rad: beta,
                         yaw_rad: 0.0,
                     },
-                ));
+                    source: format!("rho_m[{i}] = {rho} at direction {k} of {}", self.directions),
+                });
             }
         }
-        for &y in &self.yaw_errors_deg {
-            conds.push((
-                format!("yaw{y:.0}deg"),
-                format!("yaw{y:.0}deg"),
-                ObjectError {
+        for (i, &y) in self.yaw_errors_deg.iter().enumerate() {
+            conds.push(Condition {
+                label: format!("yaw{y:.0}deg"),
+                class: format!("yaw{y:.0}deg"),
+                err: ObjectError {
                     rho_m: 0.0,
                     beta_rad: 0.0,
                     yaw_rad: y.to_radians(),
                 },
-            ));
+                source: format!("yaw_errors_deg[{i}] = {y}"),
+            });
         }
+        conds
+    }
+
+    /// How many trials the spec expands to, counted without expanding it (saturating).
+    pub fn count_trials(&self) -> u64 {
+        let per_hand_scene = (self.rho_m.len() as u64)
+            .saturating_mul(self.directions as u64)
+            .saturating_add(self.yaw_errors_deg.len() as u64)
+            .saturating_add(self.include_no_error as u64)
+            .saturating_add(self.random.count as u64);
+        let points = self
+            .param_grid
+            .values()
+            .fold(1u64, |n, v| n.saturating_mul(v.len() as u64));
+        (self.hands.len() as u64)
+            .saturating_mul(self.scenes.len() as u64)
+            .saturating_mul(per_hand_scene)
+            .saturating_mul(points)
+            .saturating_mul(self.repeats as u64)
+    }
+
+    /// Trial ids are unique by construction: a hand, scene or condition listed twice (or two
+    /// values that round to one label, ids name ρ in mm and angles in degrees) is an error that
+    /// names both entries.
+    fn check_ids(&self, path: &Path) -> Result<()> {
+        let twice = |what: &str, list: &[String]| -> Result<()> {
+            for (j, x) in list.iter().enumerate() {
+                if let Some(i) = list[..j].iter().position(|y| y == x) {
+                    return Err(Error::invalid(
+                        path,
+                        what,
+                        format!("{what}[{i}] and {what}[{j}] are both '{x}': every trial id must be unique"),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        twice("hands", &self.hands)?;
+        twice("scenes", &self.scenes)?;
+        let conds = self.conditions();
+        for (j, c) in conds.iter().enumerate() {
+            if let Some(i) = conds[..j].iter().position(|d| d.label == c.label) {
+                return Err(Error::invalid(
+                    path,
+                    "conditions",
+                    format!(
+                        "{} and {} give the same condition '{}' (ids round ρ to mm and angles to degrees): every trial id must be unique",
+                        conds[i].source, c.source, c.label
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Expands the spec into trials, in a fixed order: hand, scene, condition, grid point,
+    /// repeat.
+    pub fn trials(&self) -> Vec<TrialSpec> {
+        let points = self.grid_points();
+        let conds = self.conditions();
         let mut out = Vec::new();
         for h in &self.hands {
             for s in &self.scenes {
-                let mut all = conds.clone();
+                let mut all: Vec<(String, String, ObjectError)> = conds
+                    .iter()
+                    .map(|c| (c.label.clone(), c.class.clone(), c.err))
+                    .collect();
                 for i in 0..self.random.count {
                     let mut sd = fnv1a(&[
                         &self.seed.to_le_bytes(),

@@ -87,8 +87,23 @@ impl Database {
         }
         let (dim, count, width, height, cell, bins, signed) =
             (u(1), u(2), u(3), u(4), u(5), u(6), u(7));
-        let rec = 1 + 16 + 4 * dim;
-        if b.len() != 40 + count * rec {
+        // Header values are checked before anything is derived from them: a zero cell would
+        // divide by zero, a huge width or count would ask for terabytes.
+        if !(1..=4096).contains(&width) || !(1..=4096).contains(&height) {
+            return Err(bad(&format!(
+                "image size {width}x{height} outside 1..=4096 px"
+            )));
+        }
+        if cell == 0 || cell > width.min(height) || !(1..=64).contains(&bins) {
+            return Err(bad(&format!(
+                "HOG cell {cell} px / {bins} bins: need 1 <= cell <= image side and 1..=64 bins"
+            )));
+        }
+        let rec = dim
+            .checked_mul(4)
+            .and_then(|x| x.checked_add(17))
+            .ok_or_else(|| bad("feature length overflows"))?;
+        if count.checked_mul(rec).and_then(|x| x.checked_add(40)) != Some(b.len()) {
             return Err(bad(&format!(
                 "size {} does not match {count} samples of {dim} features (truncated?)",
                 b.len()

@@ -33,6 +33,49 @@ pub fn load_gray(path: &Path, size: usize) -> Result<GrayImage> {
     })
 }
 
+/// Loads a user's hand image (as [`load_gray`]) and refuses what cannot be one: too small to
+/// hold a hand (< 16 px a side), almost no or almost all foreground (the renders it is compared
+/// with show a bright hand on black filling part of the frame), or no gradient energy.
+pub fn load_hand_image(path: &Path, size: usize) -> Result<GrayImage> {
+    let bytes = std::fs::read(path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        err: e,
+    })?;
+    if let Ok((w, h)) = image::ImageReader::new(std::io::Cursor::new(&bytes))
+        .with_guessed_format()
+        .map_err(|e| Error::parse(path, e))?
+        .into_dimensions()
+    {
+        if w < 16 || h < 16 {
+            return Err(Error::parse(
+                path,
+                format!("{w}x{h} px is too small for a hand image (at least 16x16)"),
+            ));
+        }
+    }
+    let g = load_gray(path, size)?;
+    let n = g.data.len().max(1) as f32;
+    let fg = g.data.iter().filter(|&&v| v > 0.2).count() as f32 / n;
+    if !(0.02..=0.85).contains(&fg) {
+        return Err(Error::parse(
+            path,
+            format!(
+                "{:.0} % of the image is foreground: not a segmented hand (a bright hand on a dark background filling part of the frame, like `vision render`)",
+                fg * 100.0
+            ),
+        ));
+    }
+    let mean = g.data.iter().sum::<f32>() / n;
+    let var = g.data.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / n;
+    if var < 1e-3 {
+        return Err(Error::parse(
+            path,
+            "the image has no contrast to take gradients from",
+        ));
+    }
+    Ok(g)
+}
+
 /// Writes gray images as one PNG grid (`cols` per row).
 pub fn write_sheet(path: &Path, images: &[GrayImage], cols: usize) -> Result<()> {
     let Some(first) = images.first() else {

@@ -1,0 +1,448 @@
+//! A regression corpus of bad inputs (issue «Hardening»): each case runs the binary and must
+//! exit non-zero with a message naming the input and the problem — never a panic (exit 101), a
+//! signal or a hang — and must leave every input file byte-identical.
+use super::util::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// Runs the binary in the repository with a wall limit; `None` exit code = killed on timeout
+/// or by a signal.
+fn run_bounded(args: &[&str], limit: Duration) -> (Option<i32>, String, String, Duration) {
+    let t0 = Instant::now();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    loop {
+        if child.try_wait().unwrap().is_some() || t0.elapsed() > limit {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if child.try_wait().unwrap().is_none() {
+        let _ = child.kill();
+    }
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        t0.elapsed(),
+    )
+}
+
+/// Every file under `dirs` (recursively) with its bytes' hash.
+fn snapshot(dirs: &[PathBuf]) -> BTreeMap<PathBuf, u64> {
+    fn walk(d: &Path, out: &mut BTreeMap<PathBuf, u64>) {
+        let Ok(rd) = std::fs::read_dir(d) else {
+            return;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if let Ok(b) = std::fs::read(&p) {
+                out.insert(p, graspmap::math::fnv1a(&[b.as_slice()]));
+            }
+        }
+    }
+    let mut m = BTreeMap::new();
+    for d in dirs {
+        walk(d, &mut m);
+    }
+    m
+}
+
+struct Case {
+    name: &'static str,
+    args: Vec<String>,
+    /// Substrings the error output must contain (the input named, the problem named).
+    expect: Vec<String>,
+}
+
+fn case(name: &'static str, args: &[&str], expect: &[&str]) -> Case {
+    Case {
+        name,
+        args: args.iter().map(|s| s.to_string()).collect(),
+        expect: expect.iter().map(|s| s.to_string()).collect(),
+    }
+}
+
+fn spec(d: &Path, file: &str, body: &str) -> String {
+    write(d, file, body).to_string_lossy().into_owned()
+}
+
+#[test]
+fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
+    let d = setup("corpus");
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let tiny = r#"{"version":1,"name":"tiny","hands":["barrett"],"scenes":["pinch"],"rho_m":[],"hold_test":false}"#;
+    let tiny_spec = spec(&d, "tiny.json", tiny);
+    // Two shard folders of a one-trial sweep (shard 2 of 2 holds no trial).
+    let shards: Vec<PathBuf> = (1..=2).map(|k| d.join(format!("shard{k}"))).collect();
+    for (k, sh) in shards.iter().enumerate() {
+        let (code, _, err, _) = run_bounded(
+            &[
+                "sweep",
+                &tiny_spec,
+                "--shard",
+                &format!("{}/2", k + 1),
+                "--out",
+                &s(sh),
+            ],
+            Duration::from_secs(60),
+        );
+        assert_eq!(code, Some(0), "{err}");
+    }
+    // A shard folder holding a record of another configuration.
+    let stale = d.join("stale");
+    std::fs::create_dir_all(stale.join("trials")).unwrap();
+    std::fs::copy(shards[0].join("sweep.json"), stale.join("sweep.json")).unwrap();
+    for e in std::fs::read_dir(shards[0].join("trials"))
+        .unwrap()
+        .flatten()
+    {
+        let mut r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(e.path()).unwrap()).unwrap();
+        r["config_hash"] = "0123456789abcdef".into();
+        std::fs::write(stale.join("trials").join(e.file_name()), r.to_string()).unwrap();
+    }
+    // Images that cannot be a segmented hand, and a vision database with a zero HOG cell.
+    image::GrayImage::from_pixel(1, 1, image::Luma([255]))
+        .save(d.join("dot.png"))
+        .unwrap();
+    image::GrayImage::from_pixel(64, 64, image::Luma([255]))
+        .save(d.join("white.png"))
+        .unwrap();
+    // Header: magic, version 1, dim 1, count 0, 32x32 px, cell 0, 9 bins, unsigned.
+    let mut db = b"GMVISDB\0".to_vec();
+    for v in [1u32, 1, 0, 32, 32, 0, 9, 0] {
+        db.extend_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(d.join("cell0.bin"), &db).unwrap();
+    let db_ok = d.join("db.bin");
+    let (code, _, err, _) = run_bounded(
+        &[
+            "vision",
+            "build-db",
+            "--per-grasp",
+            "2",
+            "--out",
+            &s(&db_ok),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    // A scene whose camera looks at its own position.
+    let mut sc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo().join("scenes/pinch.json")).unwrap())
+            .unwrap();
+    sc["camera"]["look_at"] = sc["camera"]["position"].clone();
+    let scenes = d.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    std::fs::write(scenes.join("blind.json"), sc.to_string()).unwrap();
+    let objects = d.join("objects");
+    std::fs::create_dir_all(&objects).unwrap();
+    for e in std::fs::read_dir(repo().join("objects")).unwrap().flatten() {
+        std::fs::copy(e.path(), objects.join(e.file_name())).unwrap();
+    }
+    let sweep = |file: &str, body: &str| -> Vec<String> {
+        vec![
+            "sweep".into(),
+            spec(&d, file, body),
+            "--no-logs".into(),
+            "--out".into(),
+            s(&d.join(format!("out-{file}"))),
+        ]
+    };
+    let cases = vec![
+        Case {
+            name: "a hand listed twice",
+            args: sweep(
+                "dup_hands.json",
+                r#"{"version":1,"name":"d","hands":["barrett","barrett"],"scenes":["pinch"],"rho_m":[]}"#,
+            ),
+            expect: vec!["dup_hands.json".into(), "hands[0] and hands[1]".into()],
+        },
+        Case {
+            name: "two rho values that round to one trial id",
+            args: sweep(
+                "dup_rho.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"rho_m":[0.05,0.0504]}"#,
+            ),
+            expect: vec!["dup_rho.json".into(), "rho_m[0]".into(), "rho_m[1]".into()],
+        },
+        Case {
+            name: "four billion repeats (counted, not expanded)",
+            args: sweep(
+                "repeats.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"repeats":4294967295}"#,
+            ),
+            expect: vec!["repeats.json".into(), "max_trials".into()],
+        },
+        Case {
+            name: "a trillion random draws",
+            args: sweep(
+                "random.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"random":{"count":1000000000000,"rho_max_m":0.05}}"#,
+            ),
+            expect: vec!["random.json".into(), "max_trials".into()],
+        },
+        Case {
+            name: "a sweep named ..",
+            args: vec![
+                "sweep".into(),
+                spec(
+                    &d,
+                    "dotdot.json",
+                    r#"{"version":1,"name":"..","hands":["barrett"],"scenes":["pinch"],"rho_m":[]}"#,
+                ),
+                "--no-logs".into(),
+            ],
+            expect: vec!["dotdot.json".into(), "not a folder name".into()],
+        },
+        Case {
+            name: "rho 1e300",
+            args: sweep(
+                "rho_huge.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"rho_m":[1e300]}"#,
+            ),
+            expect: vec!["rho_huge.json".into(), "rho_m[0]".into()],
+        },
+        Case {
+            name: "a million directions",
+            args: sweep(
+                "dirs.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"directions":1000000}"#,
+            ),
+            expect: vec!["dirs.json".into(), "directions".into()],
+        },
+        case(
+            "an object error without units",
+            &[
+                "run",
+                "--scene",
+                "scenes/pinch.json",
+                "--hand",
+                "barrett",
+                "--object-error",
+                "5cm@60",
+            ],
+            &["5cm@60", "needs a unit"],
+        ),
+        case(
+            "approach speed 0 (an endless approach)",
+            &[
+                "run",
+                "--scene",
+                "scenes/pinch.json",
+                "--hand",
+                "barrett",
+                "--param",
+                "speed_m_s=0",
+            ],
+            &["speed_m_s"],
+        ),
+        case(
+            "lift speed 0",
+            &[
+                "run",
+                "--scene",
+                "scenes/pinch.json",
+                "--hand",
+                "barrett",
+                "--param",
+                "lift_speed_m_s=0",
+            ],
+            &["lift_speed_m_s"],
+        ),
+        case(
+            "a hold of 1e9 s",
+            &[
+                "run",
+                "--scene",
+                "scenes/pinch.json",
+                "--hand",
+                "barrett",
+                "--param",
+                "hold_s=1e9",
+            ],
+            &["hold_s"],
+        ),
+        case(
+            "a gap of 1e30 mm (once a panic in a motor constraint)",
+            &[
+                "close",
+                "--hand",
+                "barrett",
+                "--preshape",
+                "power",
+                "--object",
+                "objects/large_cylinder.urdf",
+                "--gap-mm",
+                "1e30",
+            ],
+            &["--gap-mm"],
+        ),
+        case(
+            "an unknown hand",
+            &["run", "--scene", "scenes/pinch.json", "--hand", "shadow"],
+            &["shadow"],
+        ),
+        Case {
+            name: "merge into one of its shards, spelled differently",
+            args: vec![
+                "merge".into(),
+                s(&shards[0]),
+                s(&shards[1]),
+                "--out".into(),
+                format!("{}/./", s(&shards[0])),
+            ],
+            expect: vec!["never overwritten".into()],
+        },
+        Case {
+            name: "merge a record of another configuration",
+            args: vec![
+                "merge".into(),
+                s(&stale),
+                s(&shards[1]),
+                "--out".into(),
+                s(&d.join("merged")),
+            ],
+            expect: vec!["config_hash".into(), "0123456789abcdef".into()],
+        },
+        Case {
+            name: "classify a 1x1 image",
+            args: vec![
+                "classify".into(),
+                s(&d.join("dot.png")),
+                "--db".into(),
+                s(&db_ok),
+            ],
+            expect: vec!["dot.png".into(), "too small".into()],
+        },
+        Case {
+            name: "classify an all-white image",
+            args: vec![
+                "classify".into(),
+                s(&d.join("white.png")),
+                "--db".into(),
+                s(&db_ok),
+            ],
+            expect: vec!["white.png".into(), "foreground".into()],
+        },
+        Case {
+            name: "a vision database with a zero HOG cell",
+            args: vec![
+                "vision".into(),
+                "eval".into(),
+                "--db".into(),
+                s(&d.join("cell0.bin")),
+            ],
+            expect: vec!["cell0.bin".into(), "HOG cell 0".into()],
+        },
+        Case {
+            name: "vision eval with --per-grasp 0",
+            args: vec![
+                "vision".into(),
+                "eval".into(),
+                "--db".into(),
+                s(&d.join("cell0.bin")),
+                "--per-grasp".into(),
+                "0".into(),
+            ],
+            expect: vec!["--per-grasp".into()],
+        },
+        Case {
+            name: "a camera looking at its own position",
+            args: vec!["validate".into(), s(&scenes.join("blind.json"))],
+            expect: vec!["blind.json".into(), "camera".into(), "look_at".into()],
+        },
+    ];
+    let inputs = [
+        d.clone(),
+        repo().join("hands"),
+        repo().join("scenes"),
+        repo().join("objects"),
+    ];
+    let mut failures = Vec::new();
+    for c in &cases {
+        let before = snapshot(&inputs);
+        let args: Vec<&str> = c.args.iter().map(|s| s.as_str()).collect();
+        let (code, out, err, took) = run_bounded(&args, Duration::from_secs(20));
+        let after = snapshot(&inputs);
+        let changed: Vec<&PathBuf> = before
+            .iter()
+            .filter(|(p, h)| after.get(*p) != Some(h))
+            .map(|(p, _)| p)
+            .collect();
+        let text = format!("{out}{err}");
+        let why = match code {
+            None => Some(format!("hung or killed by a signal after {took:?}")),
+            Some(0) => Some("exit 0".into()),
+            Some(101) => Some("panic (exit 101)".into()),
+            _ if !changed.is_empty() => Some(format!("changed inputs {changed:?}")),
+            _ => c
+                .expect
+                .iter()
+                .find(|e| !text.contains(e.as_str()))
+                .map(|e| format!("message lacks '{e}'")),
+        };
+        if let Some(w) = why {
+            failures.push(format!("{}: {w}\n  {}", c.name, text.trim()));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn too_many_threads_are_capped_and_an_empty_shard_is_named() {
+    let d = setup("corpus_threads");
+    let tiny = spec(
+        &d,
+        "tiny.json",
+        r#"{"version":1,"name":"tiny","hands":["barrett"],"scenes":["pinch"],"rho_m":[],"hold_test":false}"#,
+    );
+    let (code, out, err, _) = run_bounded(
+        &[
+            "sweep",
+            &tiny,
+            "--threads",
+            "100000",
+            "--no-logs",
+            "--out",
+            &d.join("a").to_string_lossy(),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("capped to the") && out.contains("1 trials in this run"),
+        "{out}{err}"
+    );
+    let (code, _, err, _) = run_bounded(
+        &[
+            "sweep",
+            &tiny,
+            "--shard",
+            "2/100",
+            "--no-logs",
+            "--out",
+            &d.join("b").to_string_lossy(),
+        ],
+        Duration::from_secs(60),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("shard 2/100 holds no trials"), "{err}");
+}
