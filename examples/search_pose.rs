@@ -46,13 +46,31 @@ fn main() {
                     let mut sc = scene0.clone();
                     sc.object_t_palm =
                         scene0.object_t_palm * Pose::from_translation(Vec3::new(x, y, z));
-                    let Ok(t) = run_human_reference(&human, &sc, &sim) else {
-                        continue;
-                    };
-                    let f = t.fingers_in_contact();
-                    let score = req.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 2
-                        - forb.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 3
-                        - (t.flags.object_fell as i32) * 5;
+                    // Scored at dt and dt/2; a reference must not shove its object (> 5 mm).
+                    let mut score = 0;
+                    let mut fingers: Vec<String> = Vec::new();
+                    for div in [1.0, 2.0] {
+                        let sim = SimParams {
+                            dt: sim.dt / div,
+                            ..sim
+                        };
+                        let Ok(t) = run_human_reference(&human, &sc, &sim) else {
+                            score -= 100;
+                            continue;
+                        };
+                        let f = t.fingers_in_contact();
+                        score += req.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32
+                            * 2
+                            - forb.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 3
+                            - (t.flags.object_fell as i32) * 5
+                            - (t.physics.object_displacement_close_m > 0.005) as i32 * 4;
+                        if fingers.is_empty() {
+                            fingers = f;
+                        } else if fingers != f {
+                            score -= 3;
+                        }
+                    }
+                    let f = fingers;
                     results.push((score, x, y, z, f));
                 }
             }

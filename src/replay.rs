@@ -75,8 +75,13 @@ pub fn parse_log(bytes: &[u8], path: &Path) -> Result<TrialLog> {
         }
     }
     let mut messages = Vec::new();
-    for m in mcap::MessageStream::new(bytes).map_err(|e| bad(format!("messages: {e}")))? {
-        let m = m.map_err(|e| bad(format!("message stream (truncated?): {e}")))?;
+    // Chunk CRCs are checked on every read: a flipped bit is a corrupt log, not a replay
+    // divergence.
+    let opts = enumset::enum_set!(mcap::read::Options::ValidateChunkCrcs);
+    for m in mcap::MessageStream::new_with_options(bytes, opts)
+        .map_err(|e| bad(format!("messages: {e}")))?
+    {
+        let m = m.map_err(|e| bad(format!("message stream (corrupt or truncated): {e}")))?;
         let want = CHANNELS
             .iter()
             .find(|(t, _)| *t == m.channel.topic)
@@ -371,6 +376,11 @@ pub fn compare_logs(logged: &TrialLog, replayed: &TrialLog) -> Option<Divergence
         let mut m: BTreeMap<String, Vec<LoggedMessage>> = BTreeMap::new();
         for x in &l.messages {
             m.entry(x.topic.clone()).or_default().push(x.clone());
+        }
+        // Each channel's sequence in log time (stable: ties keep file order), so a log whose
+        // chunks another writer reordered compares equal.
+        for v in m.values_mut() {
+            v.sort_by_key(|x| x.log_time);
         }
         m
     };

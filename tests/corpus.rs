@@ -73,6 +73,14 @@ fn case(name: &'static str, args: &[&str], expect: &[&str]) -> Case {
     }
 }
 
+fn case_owned(name: &'static str, args: Vec<String>, expect: &[&str]) -> Case {
+    Case {
+        name,
+        args,
+        expect: expect.iter().map(|s| s.to_string()).collect(),
+    }
+}
+
 fn spec(d: &Path, file: &str, body: &str) -> String {
     write(d, file, body).to_string_lossy().into_owned()
 }
@@ -112,6 +120,24 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
         r["config_hash"] = "0123456789abcdef".into();
         std::fs::write(stale.join("trials").join(e.file_name()), r.to_string()).unwrap();
     }
+    // A log with one bit flipped inside its first chunk (MCAP record: op u8, length u64 LE).
+    let log = std::fs::read_dir(shards[0].join("logs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|x| x == "mcap"))
+        .expect("shard 1 wrote a log");
+    let mut b = std::fs::read(&log).unwrap();
+    let mut i = 8;
+    while i + 9 <= b.len() {
+        let len = u64::from_le_bytes(b[i + 1..i + 9].try_into().unwrap()) as usize;
+        if b[i] == 0x06 {
+            b[i + 9 + len / 2] ^= 0x10;
+            break;
+        }
+        i += 9 + len;
+    }
+    std::fs::write(d.join("flipped.mcap"), &b).unwrap();
     // Images that cannot be a segmented hand, and a vision database with a zero HOG cell.
     image::GrayImage::from_pixel(1, 1, image::Luma([255]))
         .save(d.join("dot.png"))
@@ -358,6 +384,25 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
             ],
             expect: vec!["--per-grasp".into()],
         },
+        case_owned(
+            "inspect a log with a flipped bit in a chunk",
+            vec!["inspect".into(), s(&d.join("flipped.mcap"))],
+            &["flipped.mcap", "CRC"],
+        ),
+        case_owned(
+            "export a log with a flipped bit in a chunk",
+            vec!["export".into(), s(&d.join("flipped.mcap"))],
+            &["flipped.mcap", "CRC"],
+        ),
+        case_owned(
+            "replay a log with a flipped bit in a chunk",
+            vec![
+                "replay".into(),
+                s(&d.join("flipped.mcap")),
+                "--verify".into(),
+            ],
+            &["flipped.mcap", "CRC"],
+        ),
         Case {
             name: "a camera looking at its own position",
             args: vec!["validate".into(), s(&scenes.join("blind.json"))],

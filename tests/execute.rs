@@ -100,14 +100,14 @@ fn karlsruhe_perfect_data_every_grasp() {
 }
 
 // Known failures (issue «Physically faithful grasps»), kept visible as ignored tests until the
-// pinch placements are re-derived. Karlsruhe: the thumb starts 20.8 mm inside the table; an
-// unlimited wrist drove it through, the 150 N arm cannot, and the hand closes without holding
-// the block. Barrett: the fingertips squeeze the 22 mm block out of the pinch (object shoved
-// 18 mm while closing, no contact left); its outcome flips with dt, and a grid search over the
-// grasp centre (`examples/search_pose`, scored at dt and dt/2) found no fingertip-only
-// placement that holds at both.
+// pinch placements are re-derived. Karlsruhe (Pinch mapped to Power, SPEC §1): its start pose
+// is clear since the block stands on a 70 mm pedestal, but the opposed thumb closes onto the
+// index beside the 22 mm block, and a grid search over the grasp centre (`examples/search_pose`,
+// dt and dt/2) found no placement that holds it with fingertips only. Barrett: the fingertips
+// squeeze the block out of the pinch (object shoved 14 mm while closing); its outcome flips
+// with dt, and the same search found no fingertip-only placement that holds at both.
 #[test]
-#[ignore = "known failure: the Karlsruhe thumb starts inside the table; pinch misses on the force-limited arm"]
+#[ignore = "known failure: the Karlsruhe thumb closes onto the index beside the pinch block"]
 fn karlsruhe_perfect_data_pinch() {
     perfect_data_on("karlsruhe", &["pinch"]);
 }

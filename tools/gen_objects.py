@@ -30,6 +30,6 @@ obj("disc", 0.20, [cyl(0.045, 0.015, (0, 0, 0.0075))], 0.8, "Precision Disc obje
 pegs = [sph(0.005, (round(0.015 * math.cos(a), 6), round(0.015 * math.sin(a), 6), 0.030))
         for a in (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0)]
 obj("ball_stand", 0.2, [cyl(0.020, 0.030, (0, 0, 0.015))] + pegs, 0.8, "Fixture: a post of diameter 40 mm, 30 mm tall, with three 10 mm pegs at radius 15 mm on its top that hold the ball like a ring so it cannot roll.")
-obj("block_stand", 0.3, [box(0.012, 0.012, 0.040, (0, 0, 0.020))], 0.8, "Fixture: a thin pedestal 12 x 12 x 40 mm that raises the pinch block so a side pinch clears the table.")
+obj("block_stand", 0.3, [box(0.012, 0.012, 0.070, (0, 0, 0.035))], 0.8, "Fixture: a thin pedestal 12 x 12 x 70 mm that raises the pinch block so a side pinch clears the table (at 40 mm the Karlsruhe start pose put its thumb 22.6 mm into the table).")
 obj("disc_stand", 0.2, [cyl(0.025, 0.050, (0, 0, 0.025))], 0.8, "Fixture: a post of diameter 50 mm, 50 mm tall, under the disc.")
 print("wrote objects/")
