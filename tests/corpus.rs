@@ -177,6 +177,51 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
     for e in std::fs::read_dir(repo().join("objects")).unwrap().flatten() {
         std::fs::copy(e.path(), objects.join(e.file_name())).unwrap();
     }
+    // URDFs: absurdly deep, beyond f32, inertia that is no rigid body.
+    let inertial = |m: &str, i: &str| {
+        format!(
+            r#"<robot name="r"><link name="a"><inertial><mass value="{m}"/><inertia {i}/></inertial></link></robot>"#
+        )
+    };
+    let unit_i = r#"ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0""#;
+    write(
+        &d,
+        "deep.urdf",
+        &format!(
+            "<robot name=\"d\">{}{}</robot>",
+            "<a>".repeat(100_000),
+            "</a>".repeat(100_000)
+        ),
+    );
+    write(&d, "f32.urdf", &inertial("1e39", unit_i));
+    write(
+        &d,
+        "zero_inertia.urdf",
+        &inertial("1", r#"ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0""#),
+    );
+    write(
+        &d,
+        "not_pd.urdf",
+        &inertial("1", r#"ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0""#),
+    );
+    write(
+        &d,
+        "huge_box.urdf",
+        r#"<robot name="b"><link name="a"><collision><geometry><box size="1e300 1 1"/></geometry></collision></link></robot>"#,
+    );
+    // Scenes: an object 1 m under the table, a fixture file that does not exist.
+    let mut below = sc.clone();
+    below["object"]["pose"]["xyz"] = serde_json::json!([0.0, 0.0, -1.0]);
+    below["camera"] = serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(repo().join("scenes/pinch.json")).unwrap(),
+    )
+    .unwrap()["camera"]
+        .clone();
+    std::fs::write(scenes.join("below.json"), below.to_string()).unwrap();
+    let mut missing = below.clone();
+    missing["object"]["pose"]["xyz"] = serde_json::json!([0.0, 0.0, 0.07]);
+    missing["fixtures"][1]["urdf"] = "../objects/no_such_stand.urdf".into();
+    std::fs::write(scenes.join("missing_fixture.json"), missing.to_string()).unwrap();
     let sweep = |file: &str, body: &str| -> Vec<String> {
         vec![
             "sweep".into(),
@@ -402,6 +447,55 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
                 "--verify".into(),
             ],
             &["flipped.mcap", "CRC"],
+        ),
+        case_owned(
+            "a URDF nested 100 000 deep",
+            vec!["validate".into(), s(&d.join("deep.urdf"))],
+            &["deep.urdf", "nested"],
+        ),
+        case_owned(
+            "a mass of 1e39 kg",
+            vec!["validate".into(), s(&d.join("f32.urdf"))],
+            &["f32.urdf", "link 'a'", "mass"],
+        ),
+        case_owned(
+            "zero inertia with mass",
+            vec!["validate".into(), s(&d.join("zero_inertia.urdf"))],
+            &["zero_inertia.urdf", "positive definite"],
+        ),
+        case_owned(
+            "an inertia that is not positive definite",
+            vec!["validate".into(), s(&d.join("not_pd.urdf"))],
+            &["not_pd.urdf", "positive definite"],
+        ),
+        case_owned(
+            "a box of 1e300 m",
+            vec!["validate".into(), s(&d.join("huge_box.urdf"))],
+            &["huge_box.urdf", "box size"],
+        ),
+        case_owned(
+            "an object 1 m under the table",
+            vec!["validate".into(), s(&scenes.join("below.json"))],
+            &["below.json", "object.pose", "rests on nothing"],
+        ),
+        case_owned(
+            "a scene naming a missing fixture",
+            vec!["validate".into(), s(&scenes.join("missing_fixture.json"))],
+            &[
+                "missing_fixture.json",
+                "fixtures[1].urdf",
+                "no_such_stand.urdf",
+            ],
+        ),
+        case_owned(
+            "classify without a database",
+            vec![
+                "classify".into(),
+                s(&d.join("white.png")),
+                "--db".into(),
+                s(&d.join("no_db.bin")),
+            ],
+            &["no_db.bin", "vision build-db"],
         ),
         Case {
             name: "a camera looking at its own position",

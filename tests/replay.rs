@@ -22,7 +22,7 @@ fn small_sweep_logs(test: &str) -> Vec<PathBuf> {
         shard: None,
         resume: false,
         logs: true,
-        progress: false,
+        progress: graspmap::sweep::run::Progress::Off,
     };
     run_sweep(&cfg).unwrap();
     // Move the logs away from anything the repository provides.

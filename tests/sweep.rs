@@ -23,7 +23,7 @@ fn cfg(spec: SweepSpec, out: PathBuf, threads: usize, logs: bool) -> SweepConfig
         shard: None,
         resume: false,
         logs,
-        progress: false,
+        progress: graspmap::sweep::run::Progress::Off,
     }
 }
 

@@ -20,7 +20,7 @@ fn cfg(spec: SweepSpec, out: PathBuf, logs: bool) -> SweepConfig {
         shard: None,
         resume: false,
         logs,
-        progress: false,
+        progress: graspmap::sweep::run::Progress::Off,
     }
 }
 

@@ -235,7 +235,11 @@ pub(super) fn sweep(hands_dir: &Path, a: &SweepArgs) -> Result<i32> {
         shard,
         resume: a.resume,
         logs: !a.no_logs,
-        progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+        progress: if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+            crate::sweep::run::Progress::Bar
+        } else {
+            crate::sweep::run::Progress::Lines
+        },
     };
     let t0 = std::time::Instant::now();
     let o = crate::sweep::run_sweep(&cfg)?;

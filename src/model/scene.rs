@@ -85,6 +85,10 @@ struct RawScene {
 
 /// How deep an object may start inside a fixture (or a hand inside either), m.
 pub const START_PENETRATION_TOL_M: f32 = 5e-4;
+/// An object must start within this of a fixture (it rests on one; the shipped scenes touch).
+pub const REST_GAP_TOL_M: f32 = 5e-3;
+/// The human palm must be within this of the object's origin (a grasp of that object).
+pub const MAX_PALM_DISTANCE_M: f32 = 0.5;
 
 /// A compiled scene. The true object pose lives here; the robot side never sees this type
 /// (it receives a believed pose only).
@@ -182,7 +186,10 @@ impl Scene {
         }
         let grasp = GraspType::try_from(raw.grasp).map_err(|e| Error::invalid(path, "grasp", e))?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let object = ObjectModel::load(&dir.join(&raw.object.urdf))?;
+        // A missing or broken model is named by the scene element that refers to it.
+        let in_scene = |el: &str, e: Error| Error::invalid(path, el, e.to_string());
+        let object = ObjectModel::load(&dir.join(&raw.object.urdf))
+            .map_err(|e| in_scene("object.urdf", e))?;
         if object.mass <= 0.0 {
             return Err(Error::invalid(
                 path,
@@ -196,7 +203,8 @@ impl Scene {
         let world_t_object = pose_of(&raw.object.pose, path, "object.pose")?;
         let mut fixtures = Vec::new();
         for (i, f) in raw.fixtures.iter().enumerate() {
-            let m = ObjectModel::load(&dir.join(&f.urdf))?;
+            let m = ObjectModel::load(&dir.join(&f.urdf))
+                .map_err(|e| in_scene(&format!("fixtures[{i}].urdf"), e))?;
             fixtures.push((m, pose_of(&f.pose, path, &format!("fixtures[{i}].pose"))?));
         }
         let object_t_palm = pose_of(&raw.human_palm_in_object, path, "human_palm_in_object")?;
@@ -264,6 +272,43 @@ impl Scene {
                     ),
                 ));
             }
+        }
+        // ... and it rests on something: an object far from every fixture (1 m under the table,
+        // 100 m away) would fall before the hand arrives.
+        if !fixtures.is_empty() {
+            let gap = fixtures
+                .iter()
+                .flat_map(|(f, fpose)| {
+                    object.shapes.iter().flat_map(move |a| {
+                        f.shapes
+                            .iter()
+                            .map(move |b| super::urdf::distance(a, world_t_object, b, *fpose))
+                    })
+                })
+                .fold(f32::INFINITY, f32::min);
+            if gap > REST_GAP_TOL_M {
+                return Err(Error::invalid(
+                    path,
+                    "object.pose",
+                    format!(
+                        "the object is {:.1} mm from the nearest fixture (at most {:.1} mm): it rests on nothing and would fall",
+                        gap * 1e3,
+                        REST_GAP_TOL_M * 1e3
+                    ),
+                ));
+            }
+        }
+        let reach = object_t_palm.translation.length();
+        if reach > MAX_PALM_DISTANCE_M {
+            return Err(Error::invalid(
+                path,
+                "human_palm_in_object",
+                format!(
+                    "the human palm is {:.0} mm from the object's origin (at most {:.0} mm): no grasp of it",
+                    reach * 1e3,
+                    MAX_PALM_DISTANCE_M * 1e3
+                ),
+            ));
         }
         Ok(Scene {
             path: path.to_path_buf(),

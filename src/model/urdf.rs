@@ -233,8 +233,48 @@ impl KinematicTree {
     }
 }
 
+/// Largest magnitude of any URDF number (SI units): a hand or object beyond a kilometre, a
+/// megagram or 1e6 of anything is a typo, and f32 (the physics) would turn 1e39 into inf.
+pub const MAX_URDF_VALUE: f64 = 1e6;
+
 fn finite3(v: [f64; 3]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    v.iter().all(|x| x.is_finite() && x.abs() <= MAX_URDF_VALUE)
+}
+
+/// Deepest element nesting a URDF may have: hands nest 3 deep; the XML parser recurses per
+/// level, so a file nested 100 000 deep would overflow the stack before any check ran.
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// Element nesting depth of XML text (comments, declarations and CDATA skipped).
+fn xml_depth(text: &str) -> usize {
+    let b = text.as_bytes();
+    let (mut depth, mut deepest, mut i) = (0usize, 0usize, 0usize);
+    while let Some(off) = b[i..].iter().position(|&c| c == b'<') {
+        i += off;
+        let rest = &text[i..];
+        let skip_to = |end: &str| rest.find(end).map(|k| i + k + end.len()).unwrap_or(b.len());
+        if rest.starts_with("<!--") {
+            i = skip_to("-->");
+        } else if rest.starts_with("<![CDATA[") {
+            i = skip_to("]]>");
+        } else if rest.starts_with("<?") || rest.starts_with("<!") {
+            i = skip_to(">");
+        } else if rest.starts_with("</") {
+            depth = depth.saturating_sub(1);
+            i = skip_to(">");
+        } else {
+            let end = skip_to(">");
+            if !text[..end].ends_with("/>") {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            i = end;
+        }
+        if i >= b.len() {
+            break;
+        }
+    }
+    deepest
 }
 
 fn pose_of(p: &urdf_rs::Pose, path: &Path, element: &str) -> Result<Pose> {
@@ -242,7 +282,7 @@ fn pose_of(p: &urdf_rs::Pose, path: &Path, element: &str) -> Result<Pose> {
         return Err(Error::invalid(
             path,
             element,
-            "origin has a non-finite value",
+            format!("origin has a non-finite value or one beyond ±{MAX_URDF_VALUE:e}"),
         ));
     }
     Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
@@ -250,13 +290,13 @@ fn pose_of(p: &urdf_rs::Pose, path: &Path, element: &str) -> Result<Pose> {
 
 fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geometry> {
     let pos = |v: f64, what: &str| -> Result<f32> {
-        if v.is_finite() && v > 0.0 {
+        if v.is_finite() && v > 0.0 && v <= MAX_URDF_VALUE {
             Ok(v as f32)
         } else {
             Err(Error::invalid(
                 path,
                 element,
-                format!("{what} must be a positive number, got {v}"),
+                format!("{what} must be a positive number up to {MAX_URDF_VALUE:e}, got {v}"),
             ))
         }
     };
@@ -301,6 +341,29 @@ fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geom
     })
 }
 
+/// A body's inertia tensor must be positive definite (all leading minors > 0) and satisfy the
+/// triangle inequalities (each principal moment at most the sum of the other two): anything
+/// else is no rigid body, and the solver would divide by it.
+fn inertia_valid(i: &urdf_rs::Inertia) -> std::result::Result<(), String> {
+    let (a, b, c) = (i.ixx, i.iyy, i.izz);
+    let (d, e, f) = (i.ixy, i.ixz, i.iyz);
+    let m2 = a * b - d * d;
+    let m3 = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e);
+    let scale = a.abs().max(b.abs()).max(c.abs()).max(f64::MIN_POSITIVE);
+    if !(a > 0.0 && m2 > 1e-12 * scale * scale && m3 > 1e-12 * scale * scale * scale) {
+        return Err(format!(
+            "inertia (ixx {a}, iyy {b}, izz {c}, ixy {d}, ixz {e}, iyz {f}) is not positive definite: a link with mass needs a real inertia tensor"
+        ));
+    }
+    let tol = 1e-6 * scale;
+    if a > b + c + tol || b > a + c + tol || c > a + b + tol {
+        return Err(format!(
+            "inertia diagonal ({a}, {b}, {c}) violates the triangle inequality (each moment <= the sum of the other two)"
+        ));
+    }
+    Ok(())
+}
+
 /// Parses and compiles a URDF file.
 pub fn load(path: &Path) -> Result<KinematicTree> {
     let text = crate::error::read_to_string(path)?;
@@ -309,6 +372,13 @@ pub fn load(path: &Path) -> Result<KinematicTree> {
 
 /// Compiles URDF text; `path` is used for error messages and relative mesh paths.
 pub fn compile_str(text: &str, path: &Path) -> Result<KinematicTree> {
+    let depth = xml_depth(text);
+    if depth > MAX_XML_DEPTH {
+        return Err(Error::parse(
+            path,
+            format!("elements nested {depth} deep (at most {MAX_XML_DEPTH}): not a URDF"),
+        ));
+    }
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| Error::parse(path, format!("not valid URDF: {e}")))?;
     compile(&robot, path)
@@ -324,24 +394,33 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         ));
     }
     let mut links = Vec::with_capacity(robot.links.len());
+    // Name lookups through maps: a 20 000-link file once took 7.5 s in linear scans.
+    let mut link_index: std::collections::HashMap<&str, usize> =
+        std::collections::HashMap::with_capacity(robot.links.len());
     for l in &robot.links {
         let el = format!("link '{}'", l.name);
-        if links.iter().any(|x: &Link| x.name == l.name) {
+        if link_index.insert(l.name.as_str(), links.len()).is_some() {
             return Err(Error::invalid(path, el, "duplicate link name"));
         }
         let m = l.inertial.mass.value;
         let ine = &l.inertial.inertia;
         let inertia = [ine.ixx, ine.iyy, ine.izz, ine.ixy, ine.ixz, ine.iyz];
-        if !m.is_finite() || m < 0.0 || inertia.iter().any(|v| !v.is_finite()) {
+        if !(m.is_finite() && (0.0..=MAX_URDF_VALUE).contains(&m))
+            || inertia
+                .iter()
+                .any(|v| !(v.is_finite() && v.abs() <= MAX_URDF_VALUE))
+        {
             return Err(Error::invalid(
                 path,
                 el,
-                format!("mass must be finite and >= 0, got {m}"),
+                format!(
+                    "mass must be in [0, {MAX_URDF_VALUE:e}] kg and inertia finite within ±{MAX_URDF_VALUE:e}, got mass {m}"
+                ),
             ));
         }
         let inertial = if m > 0.0 {
-            if ine.ixx < 0.0 || ine.iyy < 0.0 || ine.izz < 0.0 {
-                return Err(Error::invalid(path, el, "inertia diagonal must be >= 0"));
+            if let Err(why) = inertia_valid(ine) {
+                return Err(Error::invalid(path, el, why));
             }
             Some(Inertial {
                 mass: m as f32,
@@ -383,20 +462,18 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         });
     }
     let find_link = |name: &str, el: &str| -> Result<LinkId> {
-        links
-            .iter()
-            .position(|l| l.name == name)
+        link_index
+            .get(name)
+            .copied()
             .map(LinkId)
             .ok_or_else(|| Error::invalid(path, el, format!("refers to missing link '{name}'")))
     };
     // Raw joints in file order first; sorted topologically below.
     let mut raw = Vec::with_capacity(robot.joints.len());
+    let mut joint_names = std::collections::HashSet::with_capacity(robot.joints.len());
     for j in &robot.joints {
         let el = format!("joint '{}'", j.name);
-        if raw
-            .iter()
-            .any(|(_, x): &(&urdf_rs::Joint, Joint)| x.name == j.name)
-        {
+        if !joint_names.insert(j.name.as_str()) {
             return Err(Error::invalid(path, el, "duplicate joint name"));
         }
         let kind = match j.joint_type {
@@ -622,6 +699,15 @@ pub fn shape_of(g: &Geometry) -> (rapier3d::geometry::SharedShape, Pose) {
         ),
         Geometry::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
     }
+}
+
+/// Distance between two shapes at their poses, m (0 when they touch or overlap).
+pub fn distance(a: &Shape, world_t_a: Pose, b: &Shape, world_t_b: Pose) -> f32 {
+    let (sa, fa) = shape_of(&a.geometry);
+    let (sb, fb) = shape_of(&b.geometry);
+    let (pa, pb) = (world_t_a * a.origin * fa, world_t_b * b.origin * fb);
+    rapier3d::parry::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
+        .map_or(f32::INFINITY, |d| d.distance)
 }
 
 /// Penetration depth of two primitives placed in the world (0 when apart), m.

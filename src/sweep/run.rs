@@ -33,8 +33,8 @@ pub struct SweepConfig {
     pub resume: bool,
     /// Write one MCAP log per trial under `logs/`.
     pub logs: bool,
-    /// Draw a progress bar on stderr.
-    pub progress: bool,
+    /// How to show progress on stderr.
+    pub progress: Progress,
 }
 
 /// What a sweep did.
@@ -137,6 +137,17 @@ fn read_record(path: &Path) -> Option<TrialRecord> {
     serde_json::from_slice(&std::fs::read(path).ok()?).ok()
 }
 
+/// How a sweep shows progress on stderr.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Progress {
+    /// Nothing (library use, tests).
+    Off,
+    /// An interactive bar (stderr is a terminal).
+    Bar,
+    /// A plain line at every tenth of the run (stderr is a file or pipe: nohup, Slurm).
+    Lines,
+}
+
 /// Runs a sweep (or one shard of it) into `cfg.out`.
 pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     let models = load_models(cfg)?;
@@ -183,7 +194,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         .num_threads(worker_threads(cfg.threads))
         .build()
         .map_err(|e| Error::Usage(format!("thread pool: {e}")))?;
-    let bar = if cfg.progress {
+    let bar = if cfg.progress == Progress::Bar {
         indicatif::ProgressBar::new(todo.len() as u64)
     } else {
         indicatif::ProgressBar::hidden()
@@ -194,7 +205,10 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    bar.set_message("0");
     let failed_now = std::sync::atomic::AtomicUsize::new(0);
+    let done_now = std::sync::atomic::AtomicUsize::new(0);
+    let t_start = std::time::Instant::now();
     let meta = crate::log::LogMeta {
         sweep_spec: to_json(&cfg.spec, "the sweep spec")?,
         config_hash: hash,
@@ -219,6 +233,18 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
                     to_json_pretty(&rec, "a trial record")?.as_bytes(),
                 )?;
                 bar.inc(1);
+                let done = done_now.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                // Logs of piped, nohup and Slurm runs: a plain line at every tenth of the run.
+                let total = todo.len();
+                if cfg.progress == Progress::Lines
+                    && (done == total || (done * 10 / total) != ((done - 1) * 10 / total))
+                {
+                    eprintln!(
+                        "progress: {done}/{total} trials, {} failed, {:.1} s",
+                        failed_now.load(std::sync::atomic::Ordering::Relaxed),
+                        t_start.elapsed().as_secs_f64()
+                    );
+                }
                 Ok(())
             })
             .collect()

@@ -143,9 +143,19 @@ impl Database {
 
     /// Reads a database file.
     pub fn load(path: &Path) -> Result<Database> {
-        let b = std::fs::read(path).map_err(|e| Error::Io {
-            path: path.to_path_buf(),
-            err: e,
+        let b = std::fs::read(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::NotFound {
+                Error::Usage(format!(
+                    "{}: no such vision database; build it first: graspmap vision build-db --out {} (about a minute for --per-grasp 2000)",
+                    path.display(),
+                    path.display()
+                ))
+            } else {
+                Error::Io {
+                    path: path.to_path_buf(),
+                    err: e,
+                }
+            }
         })?;
         Database::from_bytes(&b, path)
     }
