@@ -109,6 +109,10 @@ fn main() {
                         let f = t.fingers_in_contact();
                         let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
                         let shove = t.physics.object_displacement_close_m;
+                        // Nothing may sink more than 2 mm into anything (issue «Physically
+                        // faithful grasps»): a finger through a thin disc is no grasp.
+                        let deep = t.physics.max_penetration_m.values().any(|&d| d > 0.002);
+                        score -= deep as i32 * 3;
                         // A volar grasp ends on the palm (SPEC §1): no palm, no credit for it.
                         let palm = volar && f.iter().any(|x| x == "palm");
                         score += f.len() as i32 + if held { 4 } else { 0 } + palm as i32 * 3

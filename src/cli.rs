@@ -266,7 +266,7 @@ pub struct CloseArgs {
     #[arg(long, value_enum, default_value = "side")]
     pub placement: PlacementArg,
     /// Gap between the palm and the object's bounding box, mm.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     pub gap_mm: f32,
     /// Print JSON instead of text.
     #[arg(long)]

@@ -471,3 +471,54 @@ fn converge_refuses_to_overwrite_its_spec() {
     assert!(err.contains("is the sweep spec"), "{err}");
     assert_eq!(std::fs::read(&spec).unwrap(), before);
 }
+
+#[test]
+fn data_folders_are_found_from_any_working_directory() {
+    // From a directory without hands/ or scenes/, the binary finds the checkout it was built
+    // from (or $GRASPMAP_HOME); a folder that exists nowhere is named in the error.
+    let d = setup("cli_elsewhere");
+    let out = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(["list"])
+        .current_dir(&d)
+        .env_remove("GRASPMAP_HOME")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("hand barrett") && text.contains("scene pinch"),
+        "{text}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args([
+            "--hands-dir",
+            "/no/such/hands",
+            "run",
+            "--scene",
+            "x.json",
+            "--hand",
+            "barrett",
+        ])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("/no/such/hands") && err.contains("does not exist"),
+        "{err}"
+    );
+    let (code, out, err) = graspmap(&[
+        "close",
+        "--hand",
+        "barrett",
+        "--preshape",
+        "wrap",
+        "--object",
+        "objects/large_cylinder.urdf",
+        "--gap-mm",
+        "-1",
+    ]);
+    assert_eq!(code, 0, "negative numbers are values: {err}");
+    assert!(out.contains("f3"), "{out}");
+}

@@ -31,8 +31,54 @@ fn refuse_input_as_output(
     Ok(())
 }
 
+/// Where a relative data folder (`hands`, `scenes`, `objects`) is found: as given when it
+/// exists there (relative to the working directory), else under `$GRASPMAP_HOME`, else in the
+/// repository the binary was built from, so `graspmap` works from any directory after
+/// `cargo install --path .`. A folder found nowhere is returned as given (its error names it).
+pub fn data_dir(p: &std::path::Path) -> std::path::PathBuf {
+    if p.is_absolute() || p.exists() {
+        return p.to_path_buf();
+    }
+    let homes = [
+        std::env::var_os("GRASPMAP_HOME").map(std::path::PathBuf::from),
+        Some(std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))),
+    ];
+    homes
+        .into_iter()
+        .flatten()
+        .map(|h| h.join(p))
+        .find(|c| c.is_dir())
+        .unwrap_or_else(|| p.to_path_buf())
+}
+
+/// Resolves every data-folder argument of a command line through [`data_dir`].
+fn resolve_data_dirs(cli: &mut Cli) {
+    use crate::cli::VisionCmd;
+    let r = |p: &mut std::path::PathBuf| *p = data_dir(p);
+    r(&mut cli.hands_dir);
+    match &mut cli.command {
+        Command::Demo {
+            objects_dir,
+            scenes_dir,
+        } => {
+            r(objects_dir);
+            r(scenes_dir);
+        }
+        Command::Sweep(a) => r(&mut a.scenes_dir),
+        Command::Converge { scenes_dir, .. } | Command::List { scenes_dir } => r(scenes_dir),
+        Command::Bench { objects_dir } => r(objects_dir),
+        Command::Vision { action } => match action {
+            VisionCmd::BuildDb { scenes_dir, .. }
+            | VisionCmd::Render { scenes_dir, .. }
+            | VisionCmd::Eval { scenes_dir, .. } => r(scenes_dir),
+        },
+        _ => {}
+    }
+}
+
 /// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
-pub fn run(cli: Cli) -> Result<i32> {
+pub fn run(mut cli: Cli) -> Result<i32> {
+    resolve_data_dirs(&mut cli);
     let hands = &cli.hands_dir;
     match &cli.command {
         Command::Validate { files, json } => models::validate(hands, files, *json),

@@ -734,6 +734,12 @@ pub fn resolve_hand_dir(hands_dir: &Path, name_or_path: &str) -> Result<PathBuf>
             v
         })
         .unwrap_or_default();
+    if !hands_dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "unknown hand '{name_or_path}': the hands folder {} does not exist (give --hands-dir, or set GRASPMAP_HOME to a graspmap checkout)",
+            hands_dir.display()
+        )));
+    }
     Err(Error::Usage(format!(
         "unknown hand '{name_or_path}' (known in {}: {})",
         hands_dir.display(),
