@@ -226,14 +226,7 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
     let p = &log.path;
     let md = &log.metadata;
     let (spec, mut plan, mut params) = logged_inputs(log)?;
-    for (k, v) in &changes.params {
-        params
-            .set_str(k, v)
-            .map_err(|e| Error::Usage(format!("--param {k}={v}: {e}")))?;
-    }
-    params
-        .validate()
-        .map_err(|e| Error::Usage(format!("--param: {e}")))?;
+    params = params.with_flags(&changes.params).map_err(Error::Usage)?;
     if let Some(e) = changes.object_error {
         plan.object_error = e;
     }

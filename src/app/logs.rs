@@ -42,14 +42,7 @@ pub(super) fn replay(hands_dir: &Path, a: &crate::cli::ReplayArgs) -> Result<i32
     if let Some(e) = &a.object_error {
         changes.object_error = Some(crate::execute::ObjectError::parse(e).map_err(Error::Usage)?);
     }
-    for p in &a.params {
-        let (k, v) = p
-            .split_once('=')
-            .ok_or_else(|| Error::Usage(format!("--param '{p}': expected KEY=VALUE")))?;
-        changes
-            .params
-            .push((k.trim().to_string(), v.trim().to_string()));
-    }
+    changes.params = super::param_flags(&a.params)?;
     let r = crate::replay::replay(&logged, &changes)?;
     for n in &r.version_notes {
         println!("note: {n} (a difference may come from the version change)");

@@ -76,6 +76,20 @@ fn resolve_data_dirs(cli: &mut Cli) {
     }
 }
 
+/// `--param KEY=VALUE` flags (run, replay) as (key, value) pairs, in command-line order.
+fn param_flags(flags: &[String]) -> Result<Vec<(String, String)>> {
+    flags
+        .iter()
+        .map(|p| {
+            p.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| {
+                    crate::error::Error::Usage(format!("--param '{p}': expected KEY=VALUE"))
+                })
+        })
+        .collect()
+}
+
 /// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
 pub fn run(mut cli: Cli) -> Result<i32> {
     resolve_data_dirs(&mut cli);

@@ -172,18 +172,9 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     let (mut models, hand) = Models::with_hand(hands_dir, &a.hand)?;
     let scene = models.add_scene(&a.scene)?;
     let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
-    let mut params = Params::default();
-    for p in &a.params {
-        let (k, v) = p
-            .split_once('=')
-            .ok_or_else(|| Error::Usage(format!("--param '{p}': expected KEY=VALUE")))?;
-        params
-            .set_str(k.trim(), v.trim())
-            .map_err(|e| Error::Usage(format!("--param '{p}': {e}")))?;
-    }
-    params
-        .validate()
-        .map_err(|e| Error::Usage(format!("--param: {e}")))?;
+    let params = Params::default()
+        .with_flags(&super::param_flags(&a.params)?)
+        .map_err(Error::Usage)?;
     let o = crate::trial::run(&models, &spec, &params)?;
     let Some(trial) = &o.trial else {
         let why = match &o.status {

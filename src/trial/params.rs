@@ -82,6 +82,18 @@ impl Params {
         Ok(p)
     }
 
+    /// These parameters with command-line `--param KEY=VALUE` pairs applied in order, then
+    /// validated; a message names the flag.
+    pub fn with_flags(&self, flags: &[(String, String)]) -> Result<Params, String> {
+        let mut p = *self;
+        for (k, v) in flags {
+            p.set_str(k, v)
+                .map_err(|e| format!("--param {k}={v}: {e}"))?;
+        }
+        p.validate().map_err(|e| format!("--param: {e}"))?;
+        Ok(p)
+    }
+
     /// Checks every range; the message names the bad field.
     pub fn validate(&self) -> Result<(), String> {
         self.sim.validate()?;

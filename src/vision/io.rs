@@ -12,10 +12,15 @@ pub fn load_gray(path: &Path, size: usize) -> Result<GrayImage> {
         path: path.to_path_buf(),
         err: e,
     })?;
+    decode_gray(&bytes, path, size)
+}
+
+/// Decodes image bytes as [`load_gray`] does; `path` names them in errors.
+fn decode_gray(bytes: &[u8], path: &Path, size: usize) -> Result<GrayImage> {
     if bytes.is_empty() {
         return Err(Error::parse(path, "empty file, not an image"));
     }
-    let img = image::load_from_memory(&bytes)
+    let img = image::load_from_memory(bytes)
         .map_err(|e| Error::parse(path, format!("not a PNG/JPEG image: {e}")))?;
     if img.width() == 0 || img.height() == 0 {
         return Err(Error::parse(path, "image has no pixels"));
@@ -53,7 +58,7 @@ pub fn load_hand_image(path: &Path, size: usize) -> Result<GrayImage> {
             ));
         }
     }
-    let g = load_gray(path, size)?;
+    let g = decode_gray(&bytes, path, size)?;
     let n = g.data.len().max(1) as f32;
     let fg = g.data.iter().filter(|&&v| v > 0.2).count() as f32 / n;
     if !(0.02..=0.85).contains(&fg) {
