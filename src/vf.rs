@@ -59,8 +59,9 @@ pub struct ContactSet {
 /// Errors of the VF stage.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum VfError {
-    /// A non-finite number in the input.
-    #[error("finger '{finger}' contact {index}: {what} is not finite")]
+    /// A non-finite number in the input, or one beyond the range a grasp can have (its
+    /// squares would overflow: a force of 1e200 N once merged opposite fingers into one VF).
+    #[error("finger '{finger}' contact {index}: {what} is not finite or out of range (position within ±1000 m, force and normal components up to 1e6)")]
     NonFinite {
         /// Finger name.
         finger: String,
@@ -235,14 +236,15 @@ fn prepare(set: &ContactSet) -> Result<Prepared, VfError> {
                 index: i,
                 what,
             };
-            if c.position.iter().any(|v| !v.is_finite()) {
+            let within = |v: f64, max: f64| v.is_finite() && v.abs() <= max;
+            if !c.position.iter().all(|&v| within(v, 1e3)) {
                 return Err(nf("position"));
             }
-            if c.normal.iter().any(|v| !v.is_finite()) {
+            if !c.normal.iter().all(|&v| within(v, 1e6)) {
                 return Err(nf("normal"));
             }
             let mag = c.force.unwrap_or(1.0);
-            if !mag.is_finite() {
+            if !within(mag, 1e6) {
                 return Err(nf("force"));
             }
             if mag < 0.0 {

@@ -222,6 +222,11 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
     missing["object"]["pose"]["xyz"] = serde_json::json!([0.0, 0.0, 0.07]);
     missing["fixtures"][1]["urdf"] = "../objects/no_such_stand.urdf".into();
     std::fs::write(scenes.join("missing_fixture.json"), missing.to_string()).unwrap();
+    write(
+        &d,
+        "huge_force.json",
+        r#"{"version": 1, "fingers": [{"finger": "a", "contacts": [{"position": [0,0,0], "normal": [1,0,0], "force": 1e200}]}, {"finger": "b", "contacts": [{"position": [0.05,0,0], "normal": [-1,0,0], "force": 1e200}]}]}"#,
+    );
     let sweep = |file: &str, body: &str| -> Vec<String> {
         vec![
             "sweep".into(),
@@ -496,6 +501,11 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
                 s(&d.join("no_db.bin")),
             ],
             &["no_db.bin", "vision build-db"],
+        ),
+        case_owned(
+            "VF contacts with forces of 1e200 N",
+            vec!["vf".into(), s(&d.join("huge_force.json"))],
+            &["huge_force.json", "force", "out of range"],
         ),
         Case {
             name: "a camera looking at its own position",

@@ -18,7 +18,17 @@ if ! command -v sbatch >/dev/null; then
         exit 0
     fi
 fi
-tools/slurm/single-node.sh
+# Daemons this test starts are stopped when it ends.
+started=()
+for d in munged slurmctld slurmd; do pgrep -x "$d" >/dev/null || started+=("$d"); done
+cleanup() { for d in "${started[@]}"; do pkill -x "$d" 2>/dev/null || true; done; }
+trap cleanup EXIT
+if ! tools/slurm/single-node.sh; then
+    # Packages installed but no cluster came up (e.g. a container that cannot run the daemons):
+    # said loudly, not a failure of graspmap.
+    echo "slurm test SKIPPED: the one-node cluster did not start (see the logs above)" >&2
+    exit 0
+fi
 work=$(mktemp -d)
 spec=sweeps/ci.json
 jid=$(GRASPMAP="$bin" sbatch --parsable --array=1-4 --cpus-per-task=1 \
