@@ -595,3 +595,116 @@ fn too_many_threads_are_capped_and_an_empty_shard_is_named() {
     assert_eq!(code, Some(0), "{err}");
     assert!(err.contains("shard 2/100 holds no trials"), "{err}");
 }
+
+/// Every file of a sweep's output folder (records, logs, tables), by relative path.
+fn sweep_outputs(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut m = BTreeMap::new();
+    for sub in ["", "trials", "logs"] {
+        let Ok(rd) = std::fs::read_dir(dir.join(sub)) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_file() {
+                m.insert(
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    m
+}
+
+/// Kill safety, with real SIGKILLs: a sweep killed twice mid-run (once after its first record,
+/// once after its third, so records and MCAP logs are being written) and resumed each time ends
+/// byte-identical to an uninterrupted run, and leaves no file a later run would trust.
+#[test]
+fn sigkilled_sweep_resumes_to_byte_identical_results() {
+    let d = setup("corpus_kill");
+    let spec = spec(
+        &d,
+        "kill.json",
+        r#"{"version":1,"name":"kill","hands":["barrett"],"scenes":["pinch","small_diameter"],"rho_m":[0.05],"directions":2,"hold_test":true}"#,
+    );
+    let (full, cut) = (d.join("full"), d.join("cut"));
+    let args = |out: &Path, resume: bool| -> Vec<String> {
+        let mut a = vec![
+            "sweep".into(),
+            spec.clone(),
+            "--threads".into(),
+            "2".into(),
+            "--out".into(),
+        ];
+        a.push(out.to_string_lossy().into_owned());
+        if resume {
+            a.push("--resume".into());
+        }
+        a
+    };
+    let full_args = args(&full, false);
+    let (code, _, err, _) = run_bounded(
+        &full_args.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+        Duration::from_secs(120),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let records = |dir: &Path| {
+        std::fs::read_dir(dir.join("trials"))
+            .map(|rd| {
+                rd.flatten()
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                    .count()
+            })
+            .unwrap_or(0)
+    };
+    let mut kills = 0;
+    for (i, kill_after) in [1usize, 3].into_iter().enumerate() {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+            .args(args(&cut, i > 0))
+            .current_dir(repo())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = Instant::now();
+        while records(&cut) < kill_after && t0.elapsed() < Duration::from_secs(120) {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    eprintln!("SIGKILLed {kills} times");
+    assert!(kills >= 1, "the sweep finished before it could be killed");
+    let resume_args = args(&cut, true);
+    let (code, _, err, _) = run_bounded(
+        &resume_args.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+        Duration::from_secs(120),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let (a, b) = (sweep_outputs(&full), sweep_outputs(&cut));
+    let names = |m: &BTreeMap<PathBuf, Vec<u8>>| m.keys().cloned().collect::<Vec<_>>();
+    // Temp files of a killed write may remain; nothing reads them (records and logs are renamed
+    // into place only when complete).
+    let trusted: Vec<PathBuf> = names(&b)
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert_eq!(
+        names(&a),
+        trusted,
+        "the same files after {kills} kills and resumes"
+    );
+    for p in &trusted {
+        assert!(
+            a[p] == b[p],
+            "{} differs after {kills} SIGKILLs and --resume",
+            p.display()
+        );
+    }
+}
