@@ -432,7 +432,64 @@ pub fn compare_logs(logged: &TrialLog, replayed: &TrialLog) -> Option<Divergence
             break;
         }
     }
-    earliest
+    earliest.or_else(|| compare_metadata_and_attachments(logged, replayed))
+}
+
+/// The metadata (but the versions and commit that wrote it, reported apart) and the attachments
+/// (name and bytes) of two logs; the first difference, if any.
+fn compare_metadata_and_attachments(a: &TrialLog, b: &TrialLog) -> Option<Divergence> {
+    const WRITER: [&str; 3] = ["graspmap_version", "rapier_version", "git_commit"];
+    let short = |s: &str| -> String {
+        if s.chars().count() > 80 {
+            format!("{}…", s.chars().take(80).collect::<String>())
+        } else {
+            s.to_string()
+        }
+    };
+    let diverge = |topic: &str, field: &str, l: String, r: String| Divergence {
+        topic: topic.into(),
+        sequence: 0,
+        t: 0.0,
+        field: field.into(),
+        logged: l,
+        replayed: r,
+    };
+    let mut keys: Vec<&String> = a.metadata.keys().chain(b.metadata.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    for k in keys.into_iter().filter(|k| !WRITER.contains(&k.as_str())) {
+        let (x, y) = (a.metadata.get(k), b.metadata.get(k));
+        if x != y {
+            let show = |v: Option<&String>| v.map_or("(absent)".into(), |v| short(v));
+            return Some(diverge("(metadata)", k, show(x), show(y)));
+        }
+    }
+    let names = |l: &TrialLog| {
+        l.attachments
+            .iter()
+            .map(|(n, _)| n.clone())
+            .collect::<Vec<_>>()
+    };
+    if names(a) != names(b) {
+        return Some(diverge(
+            "(attachments)",
+            "names",
+            names(a).join(", "),
+            names(b).join(", "),
+        ));
+    }
+    a.attachments
+        .iter()
+        .zip(&b.attachments)
+        .find(|(x, y)| x.1 != y.1)
+        .map(|(x, y)| {
+            diverge(
+                "(attachments)",
+                &x.0,
+                format!("{} bytes", x.1.len()),
+                format!("{} bytes, different content", y.1.len()),
+            )
+        })
 }
 
 /// `inspect`: the trial and a summary of every channel.

@@ -158,6 +158,32 @@ fn an_altered_contact_message_fails_verification_and_is_named() {
     let logged = read_log(&logs[0]).unwrap();
     let r = replay(&logged, &Changes::default()).unwrap();
     assert_eq!(graspmap::replay::compare_logs(&logged, &r.log), None);
+    // Metadata and attachments are compared too (the writer's versions are reported apart).
+    let mut m = r.log.clone();
+    m.attachments.push(("notes.txt".into(), b"x".to_vec()));
+    let d = graspmap::replay::compare_logs(&logged, &m).expect("an extra attachment differs");
+    assert_eq!(
+        (d.topic.as_str(), d.field.as_str()),
+        ("(attachments)", "names")
+    );
+    let mut m = r.log.clone();
+    m.attachments[0].1.push(b' ');
+    let d = graspmap::replay::compare_logs(&logged, &m).expect("attachment bytes differ");
+    assert_eq!(d.field, logged.attachments[0].0);
+    let mut m = r.log.clone();
+    m.metadata.insert("config_hash".into(), "0000".into());
+    let d = graspmap::replay::compare_logs(&logged, &m).expect("metadata differs");
+    assert_eq!(
+        (d.topic.as_str(), d.field.as_str()),
+        ("(metadata)", "config_hash")
+    );
+    let mut m = r.log.clone();
+    m.metadata.insert("graspmap_version".into(), "0.0.0".into());
+    assert_eq!(
+        graspmap::replay::compare_logs(&logged, &m),
+        None,
+        "versions are notes, not divergences"
+    );
 }
 
 #[test]
