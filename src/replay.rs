@@ -290,6 +290,13 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
     if !changes.is_empty() {
         extra.insert("replay_of".to_string(), p.display().to_string());
         extra.insert("replay_changes".to_string(), changes.describe());
+    } else {
+        // An unchanged replay of a what-if log keeps its provenance (and verifies).
+        for k in ["replay_of", "replay_changes"] {
+            if let Some(v) = md.get(k) {
+                extra.insert(k.to_string(), v.clone());
+            }
+        }
     }
     let meta = LogMeta {
         sweep_spec: to_json(&spec_out, "the sweep spec")?,

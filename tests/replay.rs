@@ -301,6 +301,36 @@ fn what_if_replay_records_the_change_and_export_works() {
         "{ch}"
     );
     assert!(new.metadata["sim_params"].contains("\"hand_friction\":0.5"));
+    // A what-if hand from a user's folder outside any hands/ tree: its log attaches the hand
+    // under its role (hands/<folder>/…), so that log replays and verifies on its own.
+    let mine = copy_hand("barrett", &d.join("my_hands")).with_file_name("my_barrett");
+    std::fs::rename(d.join("my_hands/barrett"), &mine).unwrap();
+    let out2 = d.join("whatif_hand.mcap");
+    let (code, text, err) = graspmap_in(
+        d,
+        &[
+            "replay",
+            l.to_str().unwrap(),
+            "--hand",
+            mine.to_str().unwrap(),
+            "--out",
+            out2.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(code, 0, "{text}{err}");
+    let names: Vec<String> = read_log(&out2)
+        .unwrap()
+        .attachments
+        .iter()
+        .map(|(n, _)| n.clone())
+        .collect();
+    assert!(
+        names.contains(&"hands/my_barrett/hand.json".to_string()),
+        "{names:?}"
+    );
+    let (code, text, err) = graspmap_in(d, &["replay", out2.to_str().unwrap(), "--verify"]);
+    assert_eq!(code, 0, "the what-if log replays alone: {text}{err}");
+    assert!(text.contains("bit-identical"), "{text}");
     let (code, _, err) = graspmap_in(d, &["replay", l.to_str().unwrap(), "--param", "no_such=1"]);
     assert_eq!(code, 2);
     assert!(err.contains("no_such"), "{err}");

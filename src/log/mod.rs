@@ -15,7 +15,6 @@ use crate::trial::{TrialOutcome, TrialRecord};
 use serde_json::{json, Value};
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::path::Path;
 
 /// The Rapier version this build links (checked against Cargo.lock by a test).
 pub const RAPIER_VERSION: &str = "0.36.1";
@@ -117,24 +116,6 @@ fn primitive_entities(
 fn arrow(from: Vec3, dir: Vec3, len: f32, color: Value) -> Value {
     let rot = Quat::from_rotation_arc(Vec3::X, dir.normalize_or_zero());
     json!({ "pose": pose_json(Pose::from_parts(from, rot)), "shaft_length": len, "shaft_diameter": 0.002, "head_length": 0.006, "head_diameter": 0.005, "color": color })
-}
-
-/// Attachment name of a file: its path relative to the repository-like root (`hands/…`,
-/// `objects/…`, `scenes/…`), so a replay can rebuild the layout.
-fn attach_name(path: &Path) -> String {
-    let canon = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-    let comps: Vec<String> = canon
-        .components()
-        .map(|c| c.as_os_str().to_string_lossy().into_owned())
-        .collect();
-    let last = comps.len().saturating_sub(1);
-    match (0..last)
-        .rev()
-        .find(|&i| matches!(comps[i].as_str(), "hands" | "objects" | "scenes"))
-    {
-        Some(i) => comps[i..].join("/"),
-        None => comps.last().cloned().unwrap_or_default(),
-    }
 }
 
 /// What a log records besides the outcome: provenance for replay and reports.
@@ -260,7 +241,7 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
             metadata: md,
         })
         .map_err(|e| log.err(e))?;
-    for f in models.trial_files(hand, scene) {
+    for (name, f) in models.trial_attachments(hand, scene) {
         let data = std::fs::read(&f).map_err(|e| crate::error::io_err(&f, e))?;
         let media = if f.extension().is_some_and(|e| e == "urdf") {
             "application/xml"
@@ -271,7 +252,7 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
             .attach(&mcap::Attachment {
                 log_time: 0,
                 create_time: 0,
-                name: attach_name(&f),
+                name,
                 media_type: media.into(),
                 data: Cow::Owned(data),
             })

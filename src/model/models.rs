@@ -173,22 +173,35 @@ impl Models {
         format!("{:016x}", crate::math::fnv1a(&parts))
     }
 
-    /// The input files a trial of `hand` on `scene` depends on, sorted and unique: the hand's and
-    /// the human hand's URDF and JSON files, the scene file, its object and fixture URDFs and
-    /// their property files. A log attaches exactly these so it can be replayed alone.
-    pub fn trial_files(&self, hand: &HandModel, scene: &Scene) -> Vec<PathBuf> {
-        let mut files: Vec<PathBuf> = Vec::new();
+    /// The input files a trial of `hand` on `scene` depends on — the hand's and the human
+    /// hand's URDF and JSON files, the scene file, its object and fixture URDFs and their
+    /// property files — each with the name it has in a trial log (a log attaches exactly these
+    /// so it can be replayed alone): its role in the repository layout (`hands/<hand folder>/…`, `objects/…`, `scenes/…`), wherever the file lives, so
+    /// a replay rebuilds that layout (a what-if hand from a user's folder included). Sorted by
+    /// name.
+    pub fn trial_attachments(&self, hand: &HandModel, scene: &Scene) -> Vec<(String, PathBuf)> {
+        let file = |p: &Path| {
+            p.file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        };
+        let mut files: Vec<(String, PathBuf)> = Vec::new();
         for h in [hand, &self.human] {
+            let folder = format!("hands/{}", file(&h.dir));
             for f in ["hand.json", "preshapes.json", "mapping.json"] {
-                files.push(h.dir.join(f));
+                files.push((format!("{folder}/{f}"), h.dir.join(f)));
             }
-            files.push(h.tree.path.clone());
+            files.push((
+                format!("{folder}/{}", file(&h.tree.path)),
+                h.tree.path.clone(),
+            ));
         }
-        files.push(scene.path.clone());
+        files.push((format!("scenes/{}", file(&scene.path)), scene.path.clone()));
         for o in std::iter::once(&scene.object).chain(scene.fixtures.iter().map(|(f, _)| f)) {
-            files.push(o.path.clone());
-            if o.path.with_extension("json").is_file() {
-                files.push(o.path.with_extension("json"));
+            files.push((format!("objects/{}", file(&o.path)), o.path.clone()));
+            let side = o.path.with_extension("json");
+            if side.is_file() {
+                files.push((format!("objects/{}", file(&side)), side));
             }
         }
         files.sort();
