@@ -108,6 +108,19 @@ pub fn parse_log(bytes: &[u8], path: &Path) -> Result<TrialLog> {
             .map_err(|e| bad(format!("attachment '{}': {e}", a.name)))?;
         attachments.push((at.name.clone(), at.data.to_vec()));
     }
+    if let Some(want) = metadata.get(crate::log::CONTENT_KEY) {
+        let got = crate::log::content_checksum(
+            messages
+                .iter()
+                .map(|m| (m.topic.as_str(), m.sequence, m.log_time, m.data.as_slice())),
+            attachments.iter().map(|(n, d)| (n.as_str(), d.as_slice())),
+        );
+        if got != *want {
+            return Err(bad(format!(
+                "content checksum {got} does not match the {want} its writer recorded: the log was altered or is corrupt"
+            )));
+        }
+    }
     Ok(TrialLog {
         path: path.to_path_buf(),
         metadata,

@@ -60,13 +60,16 @@ fn graspmap_in(dir: &Path, args: &[&str]) -> (i32, String, String) {
 }
 
 /// Rewrites a log, passing every message through `edit(topic, sequence, data)`.
-fn rewrite(src: &Path, dst: &Path, edit: impl Fn(&str, u32, &[u8]) -> Vec<u8>) {
+/// Rewrites a log through `edit` with another writer; `reseal` recomputes the content
+/// checksum in its metadata (a careful forger), otherwise the old one is kept.
+fn rewrite(src: &Path, dst: &Path, reseal: bool, edit: impl Fn(&str, u32, &[u8]) -> Vec<u8>) {
     let bytes = std::fs::read(src).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let mut w = mcap::WriteOptions::new()
         .create(std::io::BufWriter::new(std::fs::File::create(dst).unwrap()))
         .unwrap();
     let mut ids = BTreeMap::new();
+    let mut written: Vec<(String, u32, u64, Vec<u8>)> = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let id = *ids.entry(m.channel.topic.clone()).or_insert_with(|| {
@@ -91,13 +94,29 @@ fn rewrite(src: &Path, dst: &Path, edit: impl Fn(&str, u32, &[u8]) -> Vec<u8>) {
             &data,
         )
         .unwrap();
+        written.push((m.channel.topic.clone(), m.sequence, m.log_time, data));
     }
+    let attachments: Vec<mcap::Attachment> = summary
+        .attachment_indexes
+        .iter()
+        .map(|ai| mcap::read::attachment(&bytes, ai).unwrap())
+        .collect();
     for mi in &summary.metadata_indexes {
-        w.write_metadata(&mcap::read::metadata(&bytes, mi).unwrap())
-            .unwrap();
+        let mut md = mcap::read::metadata(&bytes, mi).unwrap();
+        if reseal {
+            md.metadata.insert(
+                graspmap::log::CONTENT_KEY.into(),
+                graspmap::log::content_checksum(
+                    written
+                        .iter()
+                        .map(|(t, q, l, d)| (t.as_str(), *q, *l, d.as_slice())),
+                    attachments.iter().map(|a| (a.name.as_str(), &a.data[..])),
+                ),
+            );
+        }
+        w.write_metadata(&md).unwrap();
     }
-    for ai in &summary.attachment_indexes {
-        let a = mcap::read::attachment(&bytes, ai).unwrap();
+    for a in &attachments {
         w.attach(&mcap::Attachment {
             log_time: a.log_time,
             create_time: a.create_time,
@@ -136,7 +155,7 @@ fn an_altered_contact_message_fails_verification_and_is_named() {
     let logs = small_sweep_logs("replay_altered");
     let grasp = with_contacts(&logs);
     let bad = grasp.with_file_name("altered.mcap");
-    rewrite(grasp, &bad, |topic, _, data| {
+    let edit = |topic: &str, _: u32, data: &[u8]| {
         if topic != "/contacts" {
             return data.to_vec();
         }
@@ -144,7 +163,21 @@ fn an_altered_contact_message_fails_verification_and_is_named() {
         let f = v["contacts"][0]["force_n"].as_f64().unwrap();
         v["contacts"][0]["force_n"] = serde_json::json!(f + 1.0);
         serde_json::to_vec(&v).unwrap()
-    });
+    };
+    // Altered without updating the content checksum: reported as an altered log.
+    let forged = grasp.with_file_name("forged.mcap");
+    rewrite(grasp, &forged, false, edit);
+    let (code, _, err) = graspmap_in(
+        forged.parent().unwrap(),
+        &["replay", forged.to_str().unwrap(), "--verify"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("forged.mcap") && err.contains("content checksum"),
+        "{err}"
+    );
+    // Resealed (a consistent but different log): verification names the divergence.
+    rewrite(grasp, &bad, true, edit);
     let (code, out, _) = graspmap_in(
         bad.parent().unwrap(),
         &["replay", bad.to_str().unwrap(), "--verify"],

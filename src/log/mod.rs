@@ -135,6 +135,43 @@ struct Log {
     channels: BTreeMap<&'static str, u16>,
     seq: BTreeMap<&'static str, u32>,
     what: String,
+    /// Every message written (topic, sequence, log time, bytes), for the content checksum.
+    written: Vec<(&'static str, u32, u64, Vec<u8>)>,
+}
+
+/// Metadata key of a log's content checksum ([`content_checksum`]).
+pub const CONTENT_KEY: &str = "content_fnv1a";
+
+/// A log's content checksum: FNV-1a over every message (topic, sequence, log time, bytes; in
+/// topic, sequence order, so no writer's chunking or ordering changes it) and every attachment
+/// (name, bytes; by name). Stored in the metadata; a reader that finds another value reports
+/// the log as altered or corrupt (chunk CRCs catch flipped bits, this catches a rewritten log
+/// whose CRCs were recomputed).
+pub fn content_checksum<'a>(
+    messages: impl IntoIterator<Item = (&'a str, u32, u64, &'a [u8])>,
+    attachments: impl IntoIterator<Item = (&'a str, &'a [u8])>,
+) -> String {
+    let mut m: Vec<(&str, u32, u64, &[u8])> = messages.into_iter().collect();
+    m.sort_by(|a, b| (a.0, a.1, a.2).cmp(&(b.0, b.1, b.2)));
+    let mut a: Vec<(&str, &[u8])> = attachments.into_iter().collect();
+    a.sort();
+    let heads: Vec<[u8; 12]> = m
+        .iter()
+        .map(|x| {
+            let mut h = [0u8; 12];
+            h[..4].copy_from_slice(&x.1.to_le_bytes());
+            h[4..].copy_from_slice(&x.2.to_le_bytes());
+            h
+        })
+        .collect();
+    let mut parts: Vec<&[u8]> = Vec::with_capacity(3 * m.len() + 2 * a.len());
+    for (x, h) in m.iter().zip(&heads) {
+        parts.extend([x.0.as_bytes(), h.as_slice(), x.3]);
+    }
+    for (n, d) in &a {
+        parts.extend([n.as_bytes(), *d]);
+    }
+    format!("{:016x}", crate::math::fnv1a(&parts))
 }
 
 impl Log {
@@ -167,6 +204,7 @@ impl Log {
             channels,
             seq: BTreeMap::new(),
             what,
+            written: Vec::new(),
         })
     }
 
@@ -187,7 +225,10 @@ impl Log {
         let bytes = to_json(v, &format!("{topic} message"))?;
         self.w
             .write_to_known_channel(&h, bytes.as_bytes())
-            .map_err(|e| Error::encode(&self.what, e))
+            .map_err(|e| Error::encode(&self.what, e))?;
+        self.written
+            .push((topic, h.sequence, h.log_time, bytes.into_bytes()));
+        Ok(())
     }
 }
 
@@ -234,15 +275,28 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
         t_end,
         &json!({ "timestamp": ts(t_end), "record": rec, "trial": trial_json, "true_object_pose": t.true_object_pose, "believed_object_pose": t.believed_object_pose }),
     )?;
-    let md = metadata(outcome, meta)?;
+    let mut files = Vec::new();
+    for (name, f) in models.trial_attachments(hand, scene) {
+        let data = std::fs::read(&f).map_err(|e| crate::error::io_err(&f, e))?;
+        files.push((name, f, data));
+    }
+    let mut md = metadata(outcome, meta)?;
+    md.insert(
+        CONTENT_KEY.to_string(),
+        content_checksum(
+            log.written
+                .iter()
+                .map(|(t, q, l, d)| (*t, *q, *l, d.as_slice())),
+            files.iter().map(|(n, _, d)| (n.as_str(), d.as_slice())),
+        ),
+    );
     log.w
         .write_metadata(&mcap::records::Metadata {
             name: "graspmap".into(),
             metadata: md,
         })
         .map_err(|e| log.err(e))?;
-    for (name, f) in models.trial_attachments(hand, scene) {
-        let data = std::fs::read(&f).map_err(|e| crate::error::io_err(&f, e))?;
+    for (name, f, data) in files {
         let media = if f.extension().is_some_and(|e| e == "urdf") {
             "application/xml"
         } else {
