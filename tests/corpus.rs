@@ -227,6 +227,26 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
         "huge_force.json",
         r#"{"version": 1, "fingers": [{"finger": "a", "contacts": [{"position": [0,0,0], "normal": [1,0,0], "force": 1e200}]}, {"finger": "b", "contacts": [{"position": [0.05,0,0], "normal": [-1,0,0], "force": 1e200}]}]}"#,
     );
+    // The classes earlier tests check one by one, here too so the corpus is complete.
+    write(&d, "malformed.urdf", "<robot name='x'><link");
+    write(
+        &d,
+        "loop.urdf",
+        r#"<robot name="l"><link name="a"/><link name="b"/><joint name="j1" type="fixed"><parent link="a"/><child link="b"/></joint><joint name="j2" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#,
+    );
+    write(&d, "nan_mass.urdf", &inertial("nan", unit_i));
+    write(
+        &d,
+        "mesh.urdf",
+        r#"<robot name="m"><link name="a"><collision><geometry><mesh filename="no_such.stl"/></geometry></collision></link></robot>"#,
+    );
+    std::fs::write(
+        d.join("truncated.mcap"),
+        &std::fs::read(&log).unwrap()[..5000],
+    )
+    .unwrap();
+    write(&d, "empty.mcap", "");
+    write(&d, "not_an_image.png", "hello");
     let sweep = |file: &str, body: &str| -> Vec<String> {
         vec![
             "sweep".into(),
@@ -507,6 +527,54 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
             vec!["vf".into(), s(&d.join("huge_force.json"))],
             &["huge_force.json", "force", "out of range"],
         ),
+        case_owned(
+            "malformed XML",
+            vec!["validate".into(), s(&d.join("malformed.urdf"))],
+            &["malformed.urdf", "not valid URDF"],
+        ),
+        case_owned(
+            "joints that form a loop",
+            vec!["validate".into(), s(&d.join("loop.urdf"))],
+            &["loop.urdf", "loop"],
+        ),
+        case_owned(
+            "a NaN mass",
+            vec!["validate".into(), s(&d.join("nan_mass.urdf"))],
+            &["nan_mass.urdf", "mass"],
+        ),
+        case_owned(
+            "a mesh that does not exist",
+            vec!["validate".into(), s(&d.join("mesh.urdf"))],
+            &["mesh.urdf", "no_such.stl"],
+        ),
+        case_owned(
+            "a truncated log",
+            vec!["inspect".into(), s(&d.join("truncated.mcap"))],
+            &["truncated.mcap", "truncated"],
+        ),
+        case_owned(
+            "an empty log",
+            vec!["replay".into(), s(&d.join("empty.mcap"))],
+            &["empty.mcap", "empty file"],
+        ),
+        case_owned(
+            "a text file as an image",
+            vec![
+                "classify".into(),
+                s(&d.join("not_an_image.png")),
+                "--db".into(),
+                s(&db_ok),
+            ],
+            &["not_an_image.png", "not a PNG/JPEG"],
+        ),
+        Case {
+            name: "a sweep spec with an unknown field",
+            args: sweep(
+                "unknown_field.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"colour":1}"#,
+            ),
+            expect: vec!["unknown_field.json".into(), "unknown field `colour`".into()],
+        },
         Case {
             name: "a camera looking at its own position",
             args: vec!["validate".into(), s(&scenes.join("blind.json"))],
