@@ -180,7 +180,9 @@ fn eval(
             "vision eval: --per-grasp ({per_grasp}) and --k ({k}) must be >= 1"
         )));
     }
-    let d = crate::vision::db::Database::load(db)?;
+    let bytes = crate::vision::db::Database::read_bytes(db)?;
+    let d = crate::vision::db::Database::from_bytes(&bytes, db)?;
+    let db_hash = format!("{:016x}", crate::math::fnv1a(&[bytes.as_slice()]));
     if k > d.classes.len() {
         return Err(Error::Usage(format!(
             "vision eval: --k {k} exceeds the {} samples of {}",
@@ -192,7 +194,9 @@ fn eval(
     let postures = crate::vision::dataset::postures(&models)?;
     let human = &models.human;
     let lsh = ann.then(|| crate::vision::knn::Lsh::build(&d.features, d.dim, 16, 8, 7));
-    let e = crate::vision::dataset::evaluate(&d, lsh.as_ref(), human, &postures, per_grasp, k, 99);
+    let mut e =
+        crate::vision::dataset::evaluate(&d, lsh.as_ref(), human, &postures, per_grasp, k, 99);
+    e.setup.database_fnv1a = db_hash;
     println!("vision eval: {} held-out renders, accuracy {:.1} % (chance 16.7 %), orientation error median {:.1} deg, p90 {:.1} deg ({} search, k = {k})", e.samples, e.accuracy * 100.0, e.median_orientation_error_deg, e.p90_orientation_error_deg, if ann { "LSH" } else { "exact" });
     println!("confusion (rows true, columns predicted; grasps 1 2 4 9 10 12):");
     for r in &e.confusion {

@@ -218,6 +218,30 @@ pub struct Evaluation {
     pub median_orientation_error_deg: f32,
     /// 90th percentile, deg.
     pub p90_orientation_error_deg: f32,
+    /// How it was measured: search (`exact` or `lsh`), k, held-out renders per grasp, and the
+    /// database (sample count, image size, HOG cell and bins, FNV-1a of its bytes).
+    pub setup: EvalSetup,
+}
+
+/// The settings an [`Evaluation`] was measured with (recorded in eval.json).
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct EvalSetup {
+    /// `exact` or `lsh`.
+    pub search: String,
+    /// Neighbours voted.
+    pub k: usize,
+    /// Held-out renders per grasp.
+    pub per_grasp: usize,
+    /// Database samples.
+    pub database_samples: usize,
+    /// Database image side, px.
+    pub database_image_px: usize,
+    /// HOG cell, px.
+    pub hog_cell_px: usize,
+    /// HOG orientation bins.
+    pub hog_bins: usize,
+    /// FNV-1a of the database file's bytes (which database, without its path).
+    pub database_fnv1a: String,
 }
 
 /// Evaluates `db` on `per_grasp` held-out renders per grasp (other viewpoints, noise σ 0.03,
@@ -290,6 +314,16 @@ pub fn evaluate(
         confusion,
         median_orientation_error_deg: pct(0.5),
         p90_orientation_error_deg: pct(0.9),
+        setup: EvalSetup {
+            search: if lsh.is_some() { "lsh" } else { "exact" }.into(),
+            k,
+            per_grasp,
+            database_samples: db.classes.len(),
+            database_image_px: db.width,
+            hog_cell_px: db.hog.cell,
+            hog_bins: db.hog.bins,
+            database_fnv1a: String::new(),
+        },
     }
 }
 

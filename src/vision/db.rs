@@ -143,7 +143,13 @@ impl Database {
 
     /// Reads a database file.
     pub fn load(path: &Path) -> Result<Database> {
-        let b = std::fs::read(path).map_err(|e| {
+        let b = Database::read_bytes(path)?;
+        Database::from_bytes(&b, path)
+    }
+
+    /// A database file's bytes; a missing file says how to build one.
+    pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+        std::fs::read(path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::NotFound {
                 Error::Usage(format!(
                     "{}: no such vision database; build it first: graspmap vision build-db --out {} (about a minute for --per-grasp 2000)",
@@ -156,7 +162,6 @@ impl Database {
                     err: e,
                 }
             }
-        })?;
-        Database::from_bytes(&b, path)
+        })
     }
 }
