@@ -111,6 +111,22 @@ pub fn io_err(path: &Path, err: std::io::Error) -> Error {
     }
 }
 
+/// Inputs are read-only: an `--out` path must not be an input, however the path is spelled
+/// (compared after resolving it: `./s1/`, symlinks). `what` names the input in the error.
+pub fn refuse_input_as_output(out: &Path, input: &Path, what: &str) -> Result<()> {
+    let same = match (std::fs::canonicalize(out), std::fs::canonicalize(input)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if same {
+        return Err(Error::Usage(format!(
+            "--out {} is {what}; inputs are never overwritten",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically: a temp file in the same folder, then a rename, so a
 /// reader (or a resumed run) never sees a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -66,11 +66,7 @@ struct Case {
 }
 
 fn case(name: &'static str, args: &[&str], expect: &[&str]) -> Case {
-    Case {
-        name,
-        args: args.iter().map(|s| s.to_string()).collect(),
-        expect: expect.iter().map(|s| s.to_string()).collect(),
-    }
+    case_owned(name, args.iter().map(|s| s.to_string()).collect(), expect)
 }
 
 fn case_owned(name: &'static str, args: Vec<String>, expect: &[&str]) -> Case {

@@ -32,7 +32,7 @@ pub(super) fn replay(hands_dir: &Path, a: &crate::cli::ReplayArgs) -> Result<i32
     check_trial_id(&logged, a.trial.as_deref())?;
     let out = a.out.as_deref();
     if let Some(o) = out {
-        super::refuse_input_as_output(o, &a.log, "the log being replayed")?;
+        crate::error::refuse_input_as_output(o, &a.log, "the log being replayed")?;
     }
     let mut changes = crate::replay::Changes {
         hand: a.hand.clone(),

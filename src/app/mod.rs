@@ -12,25 +12,6 @@ use crate::error::Result;
 
 pub use models::{validate_path, Validated};
 
-/// Inputs are read-only: an `--out` file must not be an input (however the path is spelled).
-fn refuse_input_as_output(
-    out: &std::path::Path,
-    input: &std::path::Path,
-    what: &str,
-) -> Result<()> {
-    let same = match (std::fs::canonicalize(out), std::fs::canonicalize(input)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
-    };
-    if same {
-        return Err(crate::error::Error::Usage(format!(
-            "--out {} is {what}; inputs are never overwritten",
-            out.display()
-        )));
-    }
-    Ok(())
-}
-
 /// Where a relative data folder (`hands`, `scenes`, `objects`) is found: as given when it
 /// exists there (relative to the working directory), else under `$GRASPMAP_HOME`, else in the
 /// repository the binary was built from, so `graspmap` works from any directory after

@@ -276,7 +276,7 @@ pub(super) fn converge(
     threads: usize,
 ) -> Result<i32> {
     if let (Some(o), Some(p)) = (out, spec) {
-        super::refuse_input_as_output(o, p, "the sweep spec")?;
+        crate::error::refuse_input_as_output(o, p, "the sweep spec")?;
     }
     let spec = match spec {
         Some(p) => crate::sweep::SweepSpec::load(p)?,

@@ -303,17 +303,12 @@ fn write_sweep_json(
 /// Joins shard folders into `out`: copies their trial records (and logs) and writes the report.
 /// Fails if a trial of the spec is missing or two shards disagree on the configuration.
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
-    // Inputs are never written: compare resolved paths, not spellings (`./s1/`, symlinks).
-    if let Ok(o) = std::fs::canonicalize(out) {
-        for d in shards {
-            if std::fs::canonicalize(d).is_ok_and(|c| c == o) {
-                return Err(Error::Usage(format!(
-                    "merge: --out {} is the shard folder {}; inputs are never overwritten: merge into a new folder",
-                    out.display(),
-                    d.display()
-                )));
-            }
-        }
+    for d in shards {
+        crate::error::refuse_input_as_output(
+            out,
+            d,
+            &format!("the shard folder {} (merge into a new folder)", d.display()),
+        )?;
     }
     let mut spec: Option<SweepSpec> = None;
     let mut hash: Option<String> = None;
