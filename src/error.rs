@@ -127,6 +127,70 @@ pub fn refuse_input_as_output(out: &Path, input: &Path, what: &str) -> Result<()
     Ok(())
 }
 
+/// `p` made absolute with symlinks resolved in the part that exists; the part not yet created
+/// is appended lexically (it cannot hold symlinks), so a new output path is judged by where it
+/// would be created.
+pub fn resolved_path(p: &Path) -> Option<PathBuf> {
+    use std::path::Component;
+    let abs = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().ok()?.join(p)
+    };
+    let comps: Vec<Component> = abs.components().collect();
+    for k in (1..=comps.len()).rev() {
+        let prefix: PathBuf = comps[..k].iter().collect();
+        if let Ok(mut c) = std::fs::canonicalize(&prefix) {
+            for comp in &comps[k..] {
+                match comp {
+                    Component::ParentDir => {
+                        c.pop();
+                    }
+                    Component::Normal(s) => c.push(s),
+                    _ => {}
+                }
+            }
+            return Some(c);
+        }
+    }
+    None
+}
+
+/// Refuses an output path that is one of `inputs` or lies inside a folder holding one of them
+/// (a hand folder, the scenes or objects folder) or inside one of `folders` (the hands folder):
+/// a command never writes where it reads.
+/// Compared after resolving both (symlinks, `..`, relative spellings), never as strings.
+pub fn refuse_output_among_inputs<'a>(
+    out: &Path,
+    inputs: impl IntoIterator<Item = &'a Path>,
+    folders: &[&Path],
+) -> Result<()> {
+    let Some(o) = resolved_path(out) else {
+        return Ok(());
+    };
+    let inputs = inputs.into_iter().map(|i| (i, false));
+    for (i, is_folder) in inputs.chain(folders.iter().map(|f| (*f, true))) {
+        let Ok(ic) = std::fs::canonicalize(i) else {
+            continue;
+        };
+        let dir = if is_folder {
+            ic.as_path()
+        } else {
+            ic.parent().unwrap_or(&ic)
+        };
+        if o == ic || o.starts_with(dir) {
+            return Err(Error::Usage(format!(
+                "--out {} lies in {}, a folder this command reads its inputs from ({}); \
+                 write outputs elsewhere",
+                out.display(),
+                dir.display(),
+                i.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically: a temp file in the same folder, then a rename, so a
 /// reader (or a resumed run) never sees a half-written file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

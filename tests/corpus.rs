@@ -572,6 +572,46 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
             expect: vec!["unknown_field.json".into(), "unknown field `colour`".into()],
         },
         Case {
+            name: "a sweep writing into the scenes folder it reads",
+            args: vec![
+                "sweep".into(),
+                spec(
+                    &d,
+                    "into_scenes.json",
+                    r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"rho_m":[]}"#,
+                ),
+                "--no-logs".into(),
+                "--out".into(),
+                "scenes/../scenes/results".into(),
+            ],
+            expect: vec!["scenes/../scenes/results".into(), "reads its inputs".into()],
+        },
+        case(
+            "a trial written into the hands folder",
+            &[
+                "run",
+                "--scene",
+                "scenes/pinch.json",
+                "--hand",
+                "barrett",
+                "--out",
+                "hands/trial",
+            ],
+            &["hands/trial", "reads its inputs"],
+        ),
+        case(
+            "a vision database written into the human hand's folder",
+            &[
+                "vision",
+                "build-db",
+                "--per-grasp",
+                "1",
+                "--out",
+                "hands/human/db.bin",
+            ],
+            &["hands/human/db.bin", "reads its inputs"],
+        ),
+        Case {
             name: "a camera looking at its own position",
             args: vec!["validate".into(), s(&scenes.join("blind.json"))],
             expect: vec!["blind.json".into(), "camera".into(), "look_at".into()],
@@ -589,10 +629,12 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
         let args: Vec<&str> = c.args.iter().map(|s| s.as_str()).collect();
         let (code, out, err, took) = run_bounded(&args, Duration::from_secs(20));
         let after = snapshot(&inputs);
+        // Changed, removed or new files: a rejected command writes nothing among the inputs.
         let changed: Vec<&PathBuf> = before
             .iter()
             .filter(|(p, h)| after.get(*p) != Some(h))
             .map(|(p, _)| p)
+            .chain(after.keys().filter(|p| !before.contains_key(*p)))
             .collect();
         let text = format!("{out}{err}");
         let why = match code {

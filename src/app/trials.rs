@@ -171,6 +171,9 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     let err = ObjectError::parse(&a.object_error).map_err(Error::Usage)?;
     let (mut models, hand) = Models::with_hand(hands_dir, &a.hand)?;
     let scene = models.add_scene(&a.scene)?;
+    if let Some(o) = &a.out {
+        crate::error::refuse_output_among_inputs(o, models.input_files(), &[hands_dir])?;
+    }
     let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
     let params = Params::default()
         .with_flags(&super::param_flags(&a.params)?)
@@ -283,6 +286,9 @@ pub(super) fn converge(
         None => crate::sweep::SweepSpec::default_spec(),
     };
     let models = Models::load(hands_dir, scenes_dir, &spec.hands, &spec.scenes)?;
+    if let Some(o) = out {
+        crate::error::refuse_output_among_inputs(o, models.input_files(), &[hands_dir])?;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(crate::sweep::run::worker_threads(threads))
         .build()

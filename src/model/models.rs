@@ -148,6 +148,11 @@ impl Models {
         })
     }
 
+    /// Every input file read so far, in reading order (outputs must not go among them).
+    pub fn input_files(&self) -> impl Iterator<Item = &Path> {
+        self.inputs.iter().map(|(p, _)| p.as_path())
+    }
+
     /// Configuration fingerprint (16 hex digits): FNV-1a over `prefix` (e.g. the sweep spec and
     /// the graspmap version) and every input file's name and bytes. File names, not folders,
     /// are hashed, so the fingerprint does not depend on where the repository is checked out.

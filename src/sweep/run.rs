@@ -151,6 +151,7 @@ pub enum Progress {
 /// Runs a sweep (or one shard of it) into `cfg.out`.
 pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     let models = load_models(cfg)?;
+    crate::error::refuse_output_among_inputs(&cfg.out, models.input_files(), &[&cfg.hands_dir])?;
     let hash = config_hash(&models, &cfg.spec)?;
     let trials_dir = cfg.out.join("trials");
     let logs_dir = cfg.out.join("logs");
