@@ -6,7 +6,6 @@ use crate::execute::{ObjectError, TrialSpec};
 use crate::math::Pose;
 use crate::model::{HandModel, Models, ObjectModel};
 use crate::sim::demo::{run_close, Placement};
-use crate::sim::SimParams;
 use crate::trial::{Params, SharedReference};
 use crate::vf::{compare, decompose, Contact, ContactSet, FingerContacts};
 use std::path::Path;
@@ -65,7 +64,7 @@ pub fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut()) -> f
 }
 
 /// Runs the benchmarks and prints their figures.
-pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
+pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> {
     let a = random_contact_set(20, 1);
     let b = random_contact_set(20, 2);
     let hb = decompose(&b).map_err(|e| crate::Error::encode("the benchmark contact set", e))?;
@@ -81,7 +80,7 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
     )];
     for (h, p) in [("barrett", "wrap"), ("karlsruhe", "power")] {
         let hand = HandModel::load(&hands_dir.join(h))?;
-        let params = SimParams::default();
+        let params = params.sim;
         let mut steps = 0u64;
         let mut sim_s = 0.0;
         let per = time_per_call(5, 3, || {
@@ -125,20 +124,45 @@ pub fn run(hands_dir: &Path, objects_dir: &Path) -> Result<()> {
     let hands = ["barrett".to_string(), "karlsruhe".to_string()];
     let scenes = ["large_diameter".to_string(), "pinch".to_string()];
     let models = Models::load(hands_dir, &scenes_dir, &hands, &scenes)?;
-    let params = Params::default();
     for h in &hands {
         for sc in &scenes {
             let spec = TrialSpec::single(h, sc, ObjectError::NONE, 0, true);
-            let r: SharedReference = crate::trial::reference(&models, sc, &params)
+            let r: SharedReference = crate::trial::reference(&models, sc, params)
                 .map(std::sync::Arc::new)
                 .map_err(|e| e.to_string());
             let mut out = None;
+            let mut clock = crate::sim::PhaseClock::default();
             let per = time_per_call(5, 2, || {
-                out = Some(crate::trial::run_against(&models, &spec, &params, &r));
+                let o = crate::trial::run_against(&models, &spec, params, &r);
+                if let Ok(Some(c)) = o.as_ref().map(|o| o.clock.as_ref()) {
+                    clock.add(c);
+                }
+                out = Some(o);
             });
             let o = out.expect("ran")?;
             let steps = o.trial.as_ref().map(|t| t.steps).unwrap_or(0);
             println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < 20 ms for Barrett)", per * 1e3, steps as f64 / per, 1.0 / per);
+            let runs = clock.steps.iter().sum::<u64>().max(1) as f64 / steps.max(1) as f64;
+            let phases: Vec<String> = crate::sim::Phase::ALL
+                .iter()
+                .map(|&p| {
+                    let i = p as usize;
+                    let n = clock.steps[i] as f64 / runs;
+                    let ms = clock.wall_s[i] * 1e3 / runs;
+                    let skip = clock.skipped[i] as f64 / runs;
+                    format!(
+                        "{} {n:.0} steps{} {ms:.1} ms ({:.0} µs/step)",
+                        p.name(),
+                        if skip > 0.0 {
+                            format!(" (+{skip:.0} skipped)")
+                        } else {
+                            String::new()
+                        },
+                        if n > 0.0 { ms * 1e3 / n } else { 0.0 }
+                    )
+                })
+                .collect();
+            println!("  phases: {}", phases.join(", "));
             if h == "barrett" && sc == "large_diameter" {
                 let meta = crate::log::LogMeta::default();
                 let mut size = 0;

@@ -220,6 +220,10 @@ pub enum Command {
         /// Objects folder.
         #[arg(long, default_value = "objects")]
         objects_dir: PathBuf,
+        /// Measure with a parameter changed (sweeps/README.md), e.g.
+        /// --param prediction_distance_m=0.004; repeatable.
+        #[arg(long = "param", value_name = "KEY=VALUE")]
+        params: Vec<String>,
     },
     /// List hands, their preshapes, and the scenes.
     List {

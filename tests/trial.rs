@@ -339,3 +339,80 @@ fn convergence_study_compares_each_trial_across_settings() {
         "{md}"
     );
 }
+
+#[test]
+fn the_phase_clock_accounts_for_every_step_of_a_trial() {
+    let models = Models::load(
+        &repo().join("hands"),
+        &repo().join("scenes"),
+        &["barrett".to_string()],
+        &["large_diameter".to_string()],
+    )
+    .unwrap();
+    let spec = TrialSpec::single("barrett", "large_diameter", ObjectError::NONE, 0, true);
+    let o = graspmap::trial::run(&models, &spec, &Params::default()).unwrap();
+    let t = o.trial.as_ref().unwrap();
+    let c = o.clock.as_ref().expect("a robot trial is timed");
+    // Every physics step is counted in exactly one phase, and each phase ran.
+    assert_eq!(c.steps.iter().sum::<u64>(), t.steps);
+    use graspmap::sim::Phase;
+    let settle = (Params::default().sim.settle_s / Params::default().sim.dt).round() as u64;
+    assert_eq!(c.steps[Phase::Settle as usize], settle);
+    let lift = Params::default().controller;
+    let hold = (lift.lift_m / (lift.lift_speed_m_s * Params::default().sim.dt)).ceil() as u64
+        + (lift.hold_s / Params::default().sim.dt).round() as u64;
+    assert_eq!(c.steps[Phase::Hold as usize], hold);
+    assert!(c.steps[Phase::Approach as usize] > 0 && c.steps[Phase::Close as usize] > 0);
+    assert!(c.wall_s.iter().all(|w| *w > 0.0), "{c:?}");
+}
+
+#[test]
+fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
+    use graspmap::math::{Pose, Vec3};
+    use graspmap::model::{HandModel, ObjectModel};
+    let mut p = Params::default();
+    for bad in [0.0, -0.01, 0.2, f64::NAN] {
+        let mut q = Params::default();
+        let r = q
+            .set("prediction_distance_m", &serde_json::json!(bad))
+            .and_then(|_| q.validate());
+        assert!(r.is_err(), "{bad} accepted");
+    }
+    p.set("prediction_distance_m", &serde_json::json!(0.004))
+        .unwrap();
+    p.validate().unwrap();
+    // The Karlsruhe hand held open in free space: the speculative contacts between its
+    // side-by-side fingers are what the margin decides (measured: 139 pairs at 20 mm).
+    let hand = HandModel::load(&repo().join("hands/karlsruhe")).unwrap();
+    let pre = hand.preshape("power").unwrap();
+    let obj = ObjectModel::load(&repo().join("objects/large_cylinder.urdf")).unwrap();
+    let far = Pose::from_translation(Vec3::new(0.0, 0.0, 0.8));
+    let pairs = |sim: &graspmap::sim::SimParams| {
+        let mut w = graspmap::sim::SimWorld::build(
+            &hand,
+            far,
+            &hand.tree.expand(&pre.open),
+            &obj,
+            Pose::from_translation(Vec3::new(0.5, 0.0, 0.1)),
+            &[],
+            sim,
+        )
+        .unwrap();
+        assert!(
+            (w.pw.integration_parameters.prediction_distance() - sim.prediction_distance_m).abs()
+                < 1e-7
+        );
+        graspmap::sim::close::hold_open(&hand, &mut w, pre);
+        for _ in 0..20 {
+            w.drive_wrist(far);
+            w.step();
+        }
+        w.pw.narrow_phase
+            .contact_pairs()
+            .filter(|c| c.manifolds().iter().any(|m| !m.points.is_empty()))
+            .count()
+    };
+    let wide = pairs(&Params::default().sim);
+    let narrow = pairs(&p.sim);
+    assert!(wide > 50 && narrow * 4 < wide, "{wide} vs {narrow}");
+}

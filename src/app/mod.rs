@@ -47,7 +47,7 @@ fn resolve_data_dirs(cli: &mut Cli) {
         }
         Command::Sweep(a) => r(&mut a.scenes_dir),
         Command::Converge { scenes_dir, .. } | Command::List { scenes_dir } => r(scenes_dir),
-        Command::Bench { objects_dir } => r(objects_dir),
+        Command::Bench { objects_dir, .. } => r(objects_dir),
         Command::Vision { action } => match action {
             VisionCmd::BuildDb { scenes_dir, .. }
             | VisionCmd::Render { scenes_dir, .. }
@@ -113,8 +113,14 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             scenes_dir,
             threads,
         } => trials::converge(hands, spec.as_deref(), out.as_deref(), scenes_dir, *threads),
-        Command::Bench { objects_dir } => {
-            crate::bench::run(hands, objects_dir)?;
+        Command::Bench {
+            objects_dir,
+            params,
+        } => {
+            let p = crate::trial::Params::default()
+                .with_flags(&param_flags(params)?)
+                .map_err(crate::error::Error::Usage)?;
+            crate::bench::run(hands, objects_dir, &p)?;
             Ok(0)
         }
         Command::List { scenes_dir } => models::list(hands, scenes_dir),

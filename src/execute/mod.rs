@@ -9,4 +9,4 @@ pub mod trial;
 
 pub use robot::{ControllerParams, RobotTask};
 pub use spec::{ObjectError, TrialSpec};
-pub use trial::{run_human_reference, run_trial, Trial};
+pub use trial::{run_human_reference, run_trial, run_trial_timed, Trial};

@@ -236,6 +236,10 @@ impl<'a> RobotIo<'a> {
         self.monitor = monitor;
         out
     }
+    /// Marks the start of a trial phase (for the wall-time profile only).
+    pub fn enter(&mut self, phase: crate::sim::Phase) {
+        self.w.clock.enter(phase);
+    }
     /// Non-finite state detected.
     pub fn blew_up(&self) -> bool {
         self.w.has_non_finite()
@@ -418,6 +422,7 @@ pub fn execute(
     let step_len = cp.speed_m_s * dt;
     let mut waypoints = Vec::new();
     io.hold_open(pre);
+    io.enter(crate::sim::Phase::Settle);
     // Settle in the preshape at the start, clear of the object by the hand's reach.
     let back = cp.approach_distance_m + hand.reach_along_normal(pre);
     let start = goal - a * back;
@@ -436,6 +441,7 @@ pub fn execute(
     let mut palm_contact = false;
     let mut bound_hit = false;
     let mut pos = start;
+    io.enter(crate::sim::Phase::Approach);
     loop {
         // Approach along a from the current start towards the goal (volar: until a touch).
         let end = goal
@@ -539,7 +545,9 @@ pub fn execute(
         alpha *= alpha;
     }
     waypoints.push(waypoint("close", at(pos), io.t()));
+    io.enter(crate::sim::Phase::Close);
     let close = io.close(pre, sim);
+    io.w.clock.stop();
     Ok(Execution {
         preshape: pre.name.clone(),
         volar: entry.volar,
@@ -581,6 +589,7 @@ pub fn lift(
     sim: &SimParams,
     waypoints: &mut Vec<Waypoint>,
 ) {
+    io.enter(crate::sim::Phase::Hold);
     let base0 = io.wrist();
     let n = (cp.lift_m / (cp.lift_speed_m_s * sim.dt)).ceil().max(1.0) as usize;
     for k in 1..=n {
@@ -595,4 +604,5 @@ pub fn lift(
         io.step_to(top);
     }
     waypoints.push(waypoint("lift", top * hand.base_t_palm(), io.t()));
+    io.w.clock.stop();
 }

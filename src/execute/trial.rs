@@ -239,6 +239,18 @@ pub fn run_trial(
     sim: &SimParams,
     cp: &ControllerParams,
 ) -> Result<Trial> {
+    run_trial_timed(hand, scene, spec, human_grasp_centre_m, sim, cp).map(|(t, _)| t)
+}
+
+/// [`run_trial`], also returning where its wall time went (steps and seconds per phase).
+pub fn run_trial_timed(
+    hand: &HandModel,
+    scene: &Scene,
+    spec: &TrialSpec,
+    human_grasp_centre_m: [f32; 3],
+    sim: &SimParams,
+    cp: &ControllerParams,
+) -> Result<(Trial, crate::sim::PhaseClock)> {
     guard(|| run_trial_inner(hand, scene, spec, human_grasp_centre_m, sim, cp))
 }
 
@@ -310,7 +322,7 @@ fn run_trial_inner(
     human_grasp_centre_m: [f32; 3],
     sim: &SimParams,
     cp: &ControllerParams,
-) -> Result<Trial> {
+) -> Result<(Trial, crate::sim::PhaseClock)> {
     let (task, believed, mut w) = start(hand, scene, spec, human_grasp_centre_m, sim, cp)?;
     let start_penetration_m = w.hand_penetration();
     let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
@@ -347,7 +359,8 @@ fn run_trial_inner(
         trace,
         physics: monitor.record,
     };
-    Ok(finish(hand, scene, &w, spec, believed, run, closed))
+    let clock = w.clock.clone();
+    Ok((finish(hand, scene, &w, spec, believed, run, closed), clock))
 }
 
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,

@@ -16,6 +16,13 @@ pub struct SimParams {
     pub contact_frequency_hz: f32,
     /// Contact damping ratio (default: 10, rapier's default).
     pub contact_damping_ratio: f32,
+    /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
+    /// It keeps ~170 constraints alive between the Karlsruhe fingers in free space, each a
+    /// multibody mass-matrix solve: 0.004 m makes a Karlsruhe step ~3x and the default sweep 2x
+    /// faster, but moves trials whose class is otherwise stable (the human Large Diameter
+    /// reference loses its contacts at 2x iterations), so it is not the default yet
+    /// (docs/performance.md).
+    pub prediction_distance_m: f32,
     /// Gravity along −z, m/s² (default: 9.81).
     pub gravity: f32,
     /// Friction of hand links (default: 0.8, rubber-like pads on plastic/metal).
@@ -50,6 +57,7 @@ impl Default for SimParams {
             solver_iterations: 4,
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
+            prediction_distance_m: 0.02,
             gravity: 9.81,
             hand_friction: 0.8,
             stall_velocity: 0.15,
@@ -78,6 +86,13 @@ impl SimParams {
         pos(self.dt, "dt")?;
         pos(self.contact_frequency_hz, "contact_frequency_hz")?;
         pos(self.contact_damping_ratio, "contact_damping_ratio")?;
+        pos(self.prediction_distance_m, "prediction_distance_m")?;
+        if self.prediction_distance_m > 0.1 {
+            return Err(format!(
+                "prediction_distance_m must be <= 0.1 m, got {}",
+                self.prediction_distance_m
+            ));
+        }
         pos(self.stall_velocity, "stall_velocity")?;
         pos(self.stall_dwell_s, "stall_dwell_s")?;
         pos(self.close_timeout_s, "close_timeout_s")?;

@@ -86,6 +86,8 @@ pub struct SimWorld {
     /// Set when a step produced a non-finite state; later steps are skipped (Rapier would
     /// panic on NaN input), so a blow-up becomes data instead of a crash.
     pub blown_up: bool,
+    /// Steps and wall time per trial phase (`graspmap bench`; not part of any result).
+    pub clock: super::PhaseClock,
 }
 
 pub use crate::model::urdf::shape_of;
@@ -209,6 +211,7 @@ impl SimWorld {
         ip.num_solver_iterations = params.solver_iterations;
         ip.contact_softness.natural_frequency = params.contact_frequency_hz;
         ip.contact_softness.damping_ratio = params.contact_damping_ratio;
+        ip.normalized_prediction_distance = params.prediction_distance_m / ip.length_unit;
         // Sensing needs fresh contact points every step (recycling freezes them for ~5 cm).
         ip.contact_recycling = false;
 
@@ -259,6 +262,7 @@ impl SimWorld {
             t: 0.0,
             steps: 0,
             blown_up: false,
+            clock: Default::default(),
         })
     }
 
@@ -270,6 +274,7 @@ impl SimWorld {
         }
         self.t += self.pw.integration_parameters.dt;
         self.steps += 1;
+        self.clock.count_step();
     }
 
     /// The hand's multibody (all hand joints live in one).

@@ -21,7 +21,7 @@ pub use record::{Outcome, RecordStatus, TrialRecord};
 
 use crate::error::{Error, Result};
 use crate::execute::trial::human_grasp_centre;
-use crate::execute::{run_human_reference, run_trial, Trial, TrialSpec};
+use crate::execute::{run_human_reference, run_trial_timed, Trial, TrialSpec};
 use crate::model::models::HUMAN;
 use crate::model::Models;
 use crate::vf::{VfComparison, VfDecomposition};
@@ -98,6 +98,8 @@ pub struct TrialOutcome {
     pub comparison: Option<VfComparison>,
     /// How it ended.
     pub status: Status,
+    /// Steps and wall time per phase of the robot trial (`graspmap bench`; not a result).
+    pub clock: Option<crate::sim::PhaseClock>,
 }
 
 /// The human reference grasp of scene `scene` with `params` (only the physics settings matter).
@@ -139,6 +141,7 @@ pub fn run_against(
         human_vf: None,
         comparison: None,
         status: Status::Ok,
+        clock: None,
     };
     let fail = |o: &mut TrialOutcome, stage, reason: String| {
         o.status = Status::Failed { stage, reason };
@@ -161,8 +164,11 @@ pub fn run_against(
     }
     let hand = models.hand(&spec.hand)?;
     let hc = human_grasp_centre(Some(&models.human), scene.grasp);
-    let t = match run_trial(hand, scene, spec, hc, &params.sim, &params.controller) {
-        Ok(t) => t,
+    let t = match run_trial_timed(hand, scene, spec, hc, &params.sim, &params.controller) {
+        Ok((t, clock)) => {
+            o.clock = Some(clock);
+            t
+        }
         Err(e) => {
             fail(&mut o, Stage::Robot, e.to_string());
             return Ok(o);
