@@ -132,17 +132,19 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
                 .map_err(|e| e.to_string());
             let mut out = None;
             let mut clock = crate::sim::PhaseClock::default();
+            let mut timed = 0u32;
             let per = time_per_call(5, 2, || {
                 let o = crate::trial::run_against(&models, &spec, params, &r);
                 if let Ok(Some(c)) = o.as_ref().map(|o| o.clock.as_ref()) {
                     clock.add(c);
+                    timed += 1;
                 }
                 out = Some(o);
             });
             let o = out.expect("ran")?;
             let steps = o.trial.as_ref().map(|t| t.steps).unwrap_or(0);
             println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < 20 ms for Barrett)", per * 1e3, steps as f64 / per, 1.0 / per);
-            let runs = clock.steps.iter().sum::<u64>().max(1) as f64 / steps.max(1) as f64;
+            let runs = f64::from(timed.max(1));
             let phases: Vec<String> = crate::sim::Phase::ALL
                 .iter()
                 .map(|&p| {

@@ -240,6 +240,10 @@ impl<'a> RobotIo<'a> {
     pub fn enter(&mut self, phase: crate::sim::Phase) {
         self.w.clock.enter(phase);
     }
+    /// Marks the end of the running phase.
+    pub fn leave(&mut self) {
+        self.w.clock.stop();
+    }
     /// Non-finite state detected.
     pub fn blew_up(&self) -> bool {
         self.w.has_non_finite()
@@ -547,7 +551,7 @@ pub fn execute(
     waypoints.push(waypoint("close", at(pos), io.t()));
     io.enter(crate::sim::Phase::Close);
     let close = io.close(pre, sim);
-    io.w.clock.stop();
+    io.leave();
     Ok(Execution {
         preshape: pre.name.clone(),
         volar: entry.volar,
@@ -604,5 +608,5 @@ pub fn lift(
         io.step_to(top);
     }
     waypoints.push(waypoint("lift", top * hand.base_t_palm(), io.t()));
-    io.w.clock.stop();
+    io.leave();
 }
