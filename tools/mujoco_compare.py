@@ -67,14 +67,13 @@ def build_model(dt):
         '<robot name="barrett_bh8_280"><link name="carrier"/>'
         '<joint name="carrier_joint" type="floating"><parent link="carrier"/>'
         '<child link="base"/></joint>', 1)
-    with tempfile.NamedTemporaryFile("w", suffix=".urdf", dir=os.path.join(REPO, "hands/barrett"),
-                                     delete=False) as f:
-        f.write(urdf)
-        path = f.name
-    try:
+    # Primitives only (no mesh paths), so the edited copy can live outside the hand folder:
+    # nothing is ever written among the inputs.
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "barrett.urdf")
+        with open(path, "w") as f:
+            f.write(urdf)
         spec = mujoco.MjSpec.from_file(path)
-    finally:
-        os.unlink(path)
     spec.option.timestep = dt
     # The arm carries the hand's weight (graspmap's arm holds it with a 5000 N/m coupling).
     for b in spec.bodies:
