@@ -174,6 +174,25 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
                         .unwrap_or(0)
                 });
                 println!("log: one trial's MCAP ({:.0} KB) in {:.1} ms = {:.1} % of the {:.1} ms trial (target < 15 %)", size as f64 / 1e3, log_s * 1e3, 100.0 * log_s / per, per * 1e3);
+                // Pictures: read the log, load its models, draw the report's strip.
+                let bytes = crate::log::write(&o, &models, &meta)?;
+                let path = Path::new("bench.mcap");
+                let (mut read_s, mut frames) = (0.0, 0);
+                let draw_s = time_per_call(3, 2, || {
+                    let t0 = Instant::now();
+                    let Ok(t) = crate::log::read::parse_log(&bytes, path)
+                        .and_then(|l| crate::render::LoggedTrial::from_log(&l))
+                    else {
+                        return;
+                    };
+                    read_s = t0.elapsed().as_secs_f64();
+                    let k = t.key_frames();
+                    frames = k.len();
+                    let (w, h) = crate::sweep::html::STRIP_FRAME;
+                    let _ = crate::render::strip(&t, &k, w, h).png();
+                    let _ = t.comparison(w, h);
+                });
+                println!("render: the report's strip of one trial ({frames} key frames + comparison, {}x{} px each) in {:.1} ms, of which reading the log and its models {:.1} ms; 84 trials ≈ {:.1} s of one core", crate::sweep::html::STRIP_FRAME.0, crate::sweep::html::STRIP_FRAME.1, draw_s * 1e3, read_s * 1e3, 84.0 * draw_s);
             }
         }
     }

@@ -149,6 +149,35 @@ pub enum Command {
         #[arg(long, default_value = "csv")]
         format: String,
     },
+    /// Draw a logged trial as a PNG: one key frame (default: the end of closing, with the
+    /// contact-force arrows) or a strip of several side by side.
+    Render {
+        /// MCAP log.
+        log: PathBuf,
+        /// Key frames, comma-separated: start, first_touch, replanN, closed, lifted, or `all`
+        /// (a key frame the trial does not have is an error naming the ones it has).
+        #[arg(long, default_value = "closed")]
+        frames: String,
+        /// Size of one frame, WIDTHxHEIGHT px.
+        #[arg(long, default_value = "480x360")]
+        size: String,
+        /// Add the contact comparison in the object frame (robot green, human magenta) as the
+        /// last picture.
+        #[arg(long)]
+        comparison: bool,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Draw the seed's Fig. 2 for a sweep: per hand its perfect-data grasps at the end of
+    /// closing, and under them the robot vs human contacts and VFs (from DIR/logs).
+    Figure {
+        /// Sweep output folder (with logs/).
+        dir: PathBuf,
+        /// Output PNG (default: DIR/fig2.png).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Vision stage (SPEC §6): synthetic database and held-out evaluation.
     Vision {
         /// What to do.

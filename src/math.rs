@@ -63,3 +63,22 @@ pub fn fnv1a(parts: &[&[u8]]) -> u64 {
     }
     h
 }
+
+/// A pose as plain data: position (m) and quaternion [x, y, z, w].
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct PoseRecord {
+    /// Position, m.
+    pub xyz: [f32; 3],
+    /// Orientation quaternion [x, y, z, w].
+    pub xyzw: [f32; 4],
+}
+
+impl From<Pose> for PoseRecord {
+    fn from(p: Pose) -> Self {
+        let q = p.rotation;
+        PoseRecord {
+            xyz: arr(p.translation),
+            xyzw: [q.x, q.y, q.z, q.w],
+        }
+    }
+}

@@ -3,7 +3,7 @@
 //! layout), the sweep spec, the trial plan and the parameters in its metadata. Replaying runs
 //! the same code path as the sweep and rebuilds the log; `--verify` compares every message.
 
-use crate::error::{io_err, to_json, Error, Result};
+use crate::error::{to_json, Error, Result};
 use crate::execute::TrialSpec;
 use crate::log::{LogMeta, CHANNELS};
 use crate::model::Models;
@@ -13,121 +13,8 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// One message of a log.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LoggedMessage {
-    /// Topic.
-    pub topic: String,
-    /// Sequence number within the channel.
-    pub sequence: u32,
-    /// Log time, ns.
-    pub log_time: u64,
-    /// JSON payload.
-    pub data: Vec<u8>,
-}
-
-/// A graspmap trial log, read and checked.
-#[derive(Clone, Debug)]
-pub struct TrialLog {
-    /// The file.
-    pub path: PathBuf,
-    /// `graspmap` metadata.
-    pub metadata: BTreeMap<String, String>,
-    /// Attachments: (name, bytes).
-    pub attachments: Vec<(String, Vec<u8>)>,
-    /// Messages in file order.
-    pub messages: Vec<LoggedMessage>,
-}
-
-/// Reads a log; truncated, empty, foreign (not graspmap) and wrong-schema files are errors.
-pub fn read_log(path: &Path) -> Result<TrialLog> {
-    let bytes = std::fs::read(path).map_err(|e| io_err(path, e))?;
-    parse_log(&bytes, path)
-}
-
-/// Parses the bytes of a log; `path` names it in errors and in the result.
-pub fn parse_log(bytes: &[u8], path: &Path) -> Result<TrialLog> {
-    let bad = |r: String| Error::parse(path, r);
-    if bytes.is_empty() {
-        return Err(bad("empty file, not an MCAP log".into()));
-    }
-    let summary = mcap::Summary::read(bytes)
-        .map_err(|e| bad(format!("not a readable MCAP file (truncated?): {e}")))?
-        .ok_or_else(|| {
-            bad("MCAP file without a summary section (truncated or not finished)".into())
-        })?;
-    let md_index = summary
-        .metadata_indexes
-        .iter()
-        .find(|m| m.name == "graspmap")
-        .ok_or_else(|| bad("not a graspmap log: no 'graspmap' metadata".into()))?;
-    let metadata = mcap::read::metadata(bytes, md_index)
-        .map_err(|e| bad(format!("metadata: {e}")))?
-        .metadata;
-    for key in [
-        "sweep_spec",
-        "trial_plan",
-        "sim_params",
-        "controller_params",
-    ] {
-        if !metadata.contains_key(key) {
-            return Err(bad(format!("graspmap metadata lacks '{key}'")));
-        }
-    }
-    let mut messages = Vec::new();
-    // Chunk CRCs are checked on every read: a flipped bit is a corrupt log, not a replay
-    // divergence.
-    let opts = enumset::enum_set!(mcap::read::Options::ValidateChunkCrcs);
-    for m in mcap::MessageStream::new_with_options(bytes, opts)
-        .map_err(|e| bad(format!("messages: {e}")))?
-    {
-        let m = m.map_err(|e| bad(format!("message stream (corrupt or truncated): {e}")))?;
-        let want = CHANNELS
-            .iter()
-            .find(|(t, _)| *t == m.channel.topic)
-            .map(|(_, s)| *s);
-        let have = m
-            .channel
-            .schema
-            .as_ref()
-            .map(|s| s.name.clone())
-            .unwrap_or_default();
-        if want != Some(have.as_str()) {
-            return Err(bad(format!("channel '{}' has schema '{have}', expected {:?}: wrong schema or not a graspmap log", m.channel.topic, want)));
-        }
-        messages.push(LoggedMessage {
-            topic: m.channel.topic.clone(),
-            sequence: m.sequence,
-            log_time: m.log_time,
-            data: m.data.to_vec(),
-        });
-    }
-    let mut attachments = Vec::new();
-    for a in &summary.attachment_indexes {
-        let at = mcap::read::attachment(bytes, a)
-            .map_err(|e| bad(format!("attachment '{}': {e}", a.name)))?;
-        attachments.push((at.name.clone(), at.data.to_vec()));
-    }
-    if let Some(want) = metadata.get(crate::log::CONTENT_KEY) {
-        let got = crate::log::content_checksum(
-            messages
-                .iter()
-                .map(|m| (m.topic.as_str(), m.sequence, m.log_time, m.data.as_slice())),
-            attachments.iter().map(|(n, d)| (n.as_str(), d.as_slice())),
-        );
-        if got != *want {
-            return Err(bad(format!(
-                "content checksum {got} does not match the {want} its writer recorded: the log was altered or is corrupt"
-            )));
-        }
-    }
-    Ok(TrialLog {
-        path: path.to_path_buf(),
-        metadata,
-        attachments,
-        messages,
-    })
-}
+use crate::log::read::extract;
+pub use crate::log::read::{logged_models, parse_log, read_log, LoggedMessage, TrialLog};
 
 /// What to change in a replay (what-if studies); empty = replay as logged.
 #[derive(Clone, Debug, Default)]
@@ -175,42 +62,6 @@ pub struct Replayed {
     pub version_notes: Vec<String>,
 }
 
-/// A private folder (random name, created exclusively, mode 0700) removed when dropped, on
-/// success and on every error path.
-struct TempDir(tempfile::TempDir);
-
-impl TempDir {
-    fn path(&self) -> &Path {
-        self.0.path()
-    }
-}
-
-/// Extracts the attachments into a private folder with their repository layout.
-fn extract(log: &TrialLog) -> Result<TempDir> {
-    let p = &log.path;
-    let tmp = std::env::temp_dir();
-    let dir = TempDir(
-        tempfile::Builder::new()
-            .prefix("graspmap-replay-")
-            .tempdir_in(&tmp)
-            .map_err(|e| io_err(&tmp, e))?,
-    );
-    for (name, data) in &log.attachments {
-        if name.contains("..") || name.starts_with('/') {
-            return Err(Error::parse(
-                p,
-                format!("attachment name '{name}' is not a relative path"),
-            ));
-        }
-        let f = dir.path().join(name);
-        if let Some(parent) = f.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
-        }
-        std::fs::write(&f, data).map_err(|e| io_err(&f, e))?;
-    }
-    Ok(dir)
-}
-
 /// The trial, sweep spec and parameters recorded in a log's metadata.
 fn logged_inputs(log: &TrialLog) -> Result<(SweepSpec, TrialSpec, Params)> {
     let p = &log.path;
@@ -233,6 +84,29 @@ fn logged_inputs(log: &TrialLog) -> Result<(SweepSpec, TrialSpec, Params)> {
     Ok((spec, plan, params))
 }
 
+/// The models a log was run with, loaded from its attachments (a what-if hand from the user's
+/// folder instead), the name of the hand to run, and the extraction folder (removed when
+/// dropped; models keep their files' paths, and a log written from them attaches those files).
+fn load_models(
+    log: &TrialLog,
+    plan: &TrialSpec,
+    changes: &Changes,
+) -> Result<(Models, String, crate::log::read::TempDir)> {
+    let dir = extract(log)?;
+    let logged_hands = dir.path().join("hands");
+    // A what-if hand is read from the user's folder in place; the human hand, the scene and the
+    // objects always come from the log.
+    let hand_dir = match (&changes.hand, &changes.hands_dir) {
+        (Some(h), Some(hd)) => crate::model::hand::resolve_hand_dir(hd, h)?,
+        (Some(h), None) => crate::model::hand::resolve_hand_dir(&logged_hands, h)
+            .map_err(|e| crate::log::read::in_log(log, &dir, e))?,
+        (None, _) => logged_hands.join(Path::new(&plan.hand).file_name().unwrap_or_default()),
+    };
+    let hand = changes.hand.clone().unwrap_or_else(|| plan.hand.clone());
+    let models = crate::log::read::load_extracted(log, &dir, &hand, hand_dir, &plan.scene)?;
+    Ok((models, hand, dir))
+}
+
 /// Re-simulates a logged trial from the log alone (plus `changes`), through the same trial door
 /// as the sweep. Nothing outside a private temporary folder is written.
 pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
@@ -243,38 +117,9 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
     if let Some(e) = changes.object_error {
         plan.object_error = e;
     }
-    let dir = extract(log)?;
-    let logged_hands = dir.path().join("hands");
-    // A what-if hand is read from the user's folder in place; the human hand, the scene and the
-    // objects always come from the log.
-    // Errors in the extracted files name the log and the attachment, never the temp folder.
-    let in_log = |e: Error| -> Error {
-        let root = format!("{}/", dir.path().display());
-        let msg = e.to_string();
-        if msg.contains(&root) {
-            Error::parse(p, format!("attachment {}", msg.replace(&root, "")))
-        } else {
-            e
-        }
-    };
-    let hand_dir = match (&changes.hand, &changes.hands_dir) {
-        (Some(h), Some(hd)) => crate::model::hand::resolve_hand_dir(hd, h)?,
-        (Some(h), None) => {
-            crate::model::hand::resolve_hand_dir(&logged_hands, h).map_err(in_log)?
-        }
-        (None, _) => logged_hands.join(Path::new(&plan.hand).file_name().unwrap_or_default()),
-    };
-    if let Some(h) = &changes.hand {
-        plan.hand = h.clone();
-    }
-    let mut models = Models::from_dirs(
-        &[(plan.hand.clone(), hand_dir)],
-        &logged_hands.join(crate::model::models::HUMAN),
-    )
-    .map_err(in_log)?;
-    Models::scene_path(&dir.path().join("scenes"), &plan.scene)
-        .and_then(|sc| models.add_scene(&sc))
-        .map_err(in_log)?;
+    // The extracted files stay until the new log is written: it attaches them again.
+    let (models, hand_name, dir) = load_models(log, &plan, changes)?;
+    plan.hand = hand_name;
     // An unchanged replay keeps the logged configuration; a what-if is a configuration of its
     // own, hashed over the one-trial spec it ran.
     let (spec_out, hash) = if changes.is_empty() {

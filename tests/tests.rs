@@ -15,6 +15,8 @@ mod corpus;
 mod execute;
 // Replay, verify, inspect, export of MCAP trial logs.
 mod replay;
+// Pictures of trials: renderer, figure, report.html.
+mod render;
 // Sweeps, MCAP logs, resume, shards.
 mod sweep;
 // The one trial door, parameter sweeps, committed results regenerate byte-identically.

@@ -251,7 +251,7 @@ fn bad_parameters_and_unknown_models_are_errors_not_trials() {
 #[test]
 fn default_results_regenerate_byte_identically() {
     let d = setup("default_results");
-    let o = run_sweep(&cfg(SweepSpec::default_spec(), d.clone(), false)).unwrap();
+    let o = run_sweep(&cfg(SweepSpec::default_spec(), d.clone(), true)).unwrap();
     assert_eq!(o.planned, 84);
     for f in [
         "trials.csv",
@@ -259,9 +259,10 @@ fn default_results_regenerate_byte_identically() {
         "report.md",
         "errors.svg",
         "sweep.json",
+        "fig2.png",
     ] {
-        let want = std::fs::read_to_string(repo().join("results/default").join(f)).unwrap();
-        let got = std::fs::read_to_string(d.join(f)).unwrap();
+        let want = std::fs::read(repo().join("results/default").join(f)).unwrap();
+        let got = std::fs::read(d.join(f)).unwrap();
         assert!(
             want == got,
             "results/default/{f} is not what the code computes: regenerate it with `cargo run --release -- sweep`"

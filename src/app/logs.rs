@@ -78,3 +78,95 @@ pub(super) fn export(log: &Path, trial: Option<&str>, what: &str, format: &str) 
     print!("{}", crate::replay::export(&logged, what, format)?);
     Ok(0)
 }
+
+fn parse_size(s: &str) -> Result<(usize, usize)> {
+    let bad = || {
+        Error::Usage(format!(
+            "--size '{s}': expected WIDTHxHEIGHT in px, each 16..=4096"
+        ))
+    };
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (usize, usize) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// `render LOG --frames ... --out PNG`.
+pub(super) fn render(
+    log: &Path,
+    frames: &str,
+    size: &str,
+    comparison: bool,
+    out: &Path,
+) -> Result<i32> {
+    let (w, h) = parse_size(size)?;
+    crate::error::refuse_input_as_output(out, log, "the log being drawn")?;
+    let t = crate::render::LoggedTrial::from_log(&crate::replay::read_log(log)?)?;
+    let have = t.key_frames();
+    let names: Vec<String> = have.iter().map(|k| k.name.clone()).collect();
+    let mut chosen = Vec::new();
+    for f in frames.split(',').map(str::trim).filter(|f| !f.is_empty()) {
+        if f == "all" {
+            chosen.extend(have.iter().cloned());
+            continue;
+        }
+        match have.iter().find(|k| k.name == f) {
+            Some(k) => chosen.push(k.clone()),
+            None => {
+                return Err(Error::Usage(format!(
+                    "{}: trial {} has no key frame '{f}'; it has: {}",
+                    log.display(),
+                    t.id,
+                    names.join(", ")
+                )))
+            }
+        }
+    }
+    if chosen.is_empty() && !comparison {
+        return Err(Error::Usage("--frames names no key frame".into()));
+    }
+    let mut img = crate::render::strip(&t, &chosen, w, h);
+    if chosen.is_empty() {
+        img = t.comparison(w, h);
+    } else if comparison {
+        let cmp = t.comparison(w, h);
+        let mut both = crate::render::RgbImage::filled(img.width + 2 + w, h, [255, 255, 255]);
+        both.blit(&img, 0, 0);
+        both.blit(&cmp, img.width + 2, 0);
+        img = both;
+    }
+    crate::error::write_atomic(out, &img.png())?;
+    let shown: Vec<String> = chosen
+        .iter()
+        .map(|k| format!("{} (t = {:.3} s)", k.name, k.t))
+        .collect();
+    println!(
+        "wrote {} ({}x{} px): {}{}",
+        out.display(),
+        img.width,
+        img.height,
+        shown.join(", "),
+        if comparison {
+            " + contact comparison"
+        } else {
+            ""
+        }
+    );
+    Ok(0)
+}
+
+/// `figure DIR [--out PNG]`.
+pub(super) fn figure(dir: &Path, out: Option<&Path>) -> Result<i32> {
+    let out = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| dir.join("fig2.png"));
+    let img = crate::render::figure::figure(dir)?;
+    crate::error::write_atomic(&out, &img.png())?;
+    println!("wrote {} ({}x{} px)", out.display(), img.width, img.height);
+    Ok(0)
+}

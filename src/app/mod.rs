@@ -93,6 +93,14 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             what,
             format,
         } => logs::export(log, trial.as_deref(), what, format),
+        Command::Render {
+            log,
+            frames,
+            size,
+            comparison,
+            out,
+        } => logs::render(log, frames, size, *comparison, out),
+        Command::Figure { dir, out } => logs::figure(dir, out.as_deref()),
         Command::Vision { action } => vision::vision(hands, action),
         Command::Classify { image, db, k, ann } => vision::classify(image, db, *k, *ann),
         Command::Pipeline {

@@ -162,8 +162,19 @@ pub struct TraceSample {
     pub joints: JointSample,
     /// Wrist (hand base) position, world, m.
     pub wrist: [f32; 3],
+    /// Wrist (hand base) orientation, world, quaternion x, y, z, w (the compliant arm lets it
+    /// turn away from the plan's).
+    #[serde(default = "identity_xyzw")]
+    pub wrist_xyzw: [f32; 4],
+    /// Object pose, world (so a log shows the object move and lift).
+    #[serde(default)]
+    pub object: Option<crate::math::PoseRecord>,
     /// Per-cell palm-pad normal force, N.
     pub palm_cells: Vec<f32>,
+}
+
+fn identity_xyzw() -> [f32; 4] {
+    [0.0, 0.0, 0.0, 1.0]
 }
 
 impl<'a> RobotIo<'a> {
@@ -251,9 +262,13 @@ impl<'a> RobotIo<'a> {
 }
 
 fn trace_sample(hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) -> TraceSample {
+    let wrist = w.wrist_pose();
+    let q = wrist.rotation;
     TraceSample {
         joints: sample(hand, w),
-        wrist: crate::math::arr(w.wrist_pose().translation),
+        wrist: crate::math::arr(wrist.translation),
+        wrist_xyzw: [q.x, q.y, q.z, q.w],
+        object: Some(w.object_pose().into()),
         palm_cells: pad_reading(hand, hand.palm_pad, contacts),
     }
 }

@@ -8,7 +8,7 @@ use super::robot::{
 };
 use super::spec::TrialSpec;
 use crate::error::{Error, Result};
-use crate::math::{arr, Pose, Quat, Vec3};
+use crate::math::{Pose, Quat, Vec3};
 use crate::model::{HandModel, Scene};
 use crate::sim::close::{hold_open, sample, CloseOutcome};
 use crate::sim::contacts::{hand_object_contacts, HandContact};
@@ -16,24 +16,7 @@ use crate::sim::{SimParams, SimWorld};
 use crate::vf::{Contact, ContactSet, FingerContacts};
 use serde::{Deserialize, Serialize};
 
-/// A pose as plain data: position (m) and quaternion [x, y, z, w].
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-pub struct PoseRecord {
-    /// Position, m.
-    pub xyz: [f32; 3],
-    /// Orientation quaternion [x, y, z, w].
-    pub xyzw: [f32; 4],
-}
-
-impl From<Pose> for PoseRecord {
-    fn from(p: Pose) -> Self {
-        let q = p.rotation;
-        PoseRecord {
-            xyz: arr(p.translation),
-            xyzw: [q.x, q.y, q.z, q.w],
-        }
-    }
-}
+pub use crate::math::PoseRecord;
 
 /// Hold-test result.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -6,6 +6,8 @@
 //! are written by independent rayon workers without coordination, and a killed sweep leaves at
 //! most the in-flight trials unwritten (each log is written to a temp file and renamed).
 
+pub mod read;
+
 use crate::error::{to_json, Error, Result};
 use crate::execute::trial::PoseRecord;
 use crate::math::{Pose, Quat, Vec3};
@@ -262,7 +264,8 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
     log.put(
         "/vf",
         t_close,
-        &json!({ "timestamp": ts(t_close), "robot": outcome.robot_vf, "human": outcome.human_vf, "comparison": outcome.comparison }),
+        &json!({ "timestamp": ts(t_close), "robot": outcome.robot_vf, "human": outcome.human_vf, "comparison": outcome.comparison,
+            "robot_contacts": t.contact_set, "human_contacts": outcome.reference.as_ref().map(|r| &r.trial.contact_set) }),
     )?;
     let mut trial_json = serde_json::to_value(t).map_err(|e| Error::encode(&log.what, e))?;
     if let Some(o) = trial_json.as_object_mut() {
@@ -362,27 +365,14 @@ fn put_scene(
     log.put("/tf", 0.0, &json!({ "transforms": fixture_tf }))
 }
 
-/// Per trace sample: joint states, palm-pad cells and every link frame (FK from the joint values
-/// and the wrist pose; the wrist keeps the palm orientation of the plan).
+/// Per trace sample: joint states, palm-pad cells, every link frame (FK from the joint values
+/// and the measured wrist pose) and the object's frame.
 fn put_trace(
     log: &mut Log,
     hand: &crate::model::HandModel,
     t: &crate::execute::Trial,
 ) -> Result<()> {
     let names: Vec<String> = hand.tree.joints.iter().map(|j| j.name.clone()).collect();
-    let base_rot = t
-        .execution
-        .as_ref()
-        .and_then(|e| e.waypoints.first())
-        .map(|wp| {
-            Quat::from_xyzw(
-                wp.orientation_xyzw[0],
-                wp.orientation_xyzw[1],
-                wp.orientation_xyzw[2],
-                wp.orientation_xyzw[3],
-            ) * hand.base_t_palm().rotation.inverse()
-        })
-        .unwrap_or(Quat::IDENTITY);
     for s in &t.trace {
         let tt = s.joints.t;
         log.put(
@@ -395,15 +385,19 @@ fn put_trace(
             tt,
             &json!({ "timestamp": ts(tt), "t": tt, "pad": hand.pads[hand.palm_pad].name, "cells": s.palm_cells, "total_n": s.palm_cells.iter().sum::<f32>() }),
         )?;
-        let base = Pose::from_parts(Vec3::from(s.wrist), base_rot);
+        let q = s.wrist_xyzw;
+        let base = Pose::from_parts(Vec3::from(s.wrist), Quat::from_xyzw(q[0], q[1], q[2], q[3]));
         let poses = hand.tree.forward_kinematics(&s.joints.q, base);
-        let tfs: Vec<Value> = hand
+        let mut tfs: Vec<Value> = hand
             .tree
             .links
             .iter()
             .enumerate()
             .map(|(i, l)| tf(tt, "world", &l.name, poses[i]))
             .collect();
+        if let Some(o) = &s.object {
+            tfs.push(tf(tt, "world", "object", pose_of(o)));
+        }
         log.put("/tf", tt, &json!({ "transforms": tfs }))?;
     }
     Ok(())
@@ -417,11 +411,12 @@ fn put_closed(
     t: &crate::execute::Trial,
     t_close: f32,
 ) -> Result<()> {
-    let world_t_object = pose_of(&t.true_object_pose);
+    // VFs are in the object frame where the contacts were taken: the end of closing.
+    let world_t_object = pose_of(&t.object_pose_after_close);
     log.put(
         "/tf",
         t_close,
-        &json!({ "transforms": [tf(t_close, "world", "object", pose_of(&t.object_pose_after_close))] }),
+        &json!({ "transforms": [tf(t_close, "world", "object", world_t_object)] }),
     )?;
     log.put(
         "/contacts",

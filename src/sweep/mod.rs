@@ -1,7 +1,9 @@
 //! Sweeps (SPEC §5): specs → planned trials → rayon over trials → per-trial records and logs →
-//! report (`trials.csv`, `summary.json`, `report.md`, `errors.svg`).
+//! report (`trials.csv`, `summary.json`, `report.md`, `errors.svg`, `fig2.png`, `report.html`).
 
 pub mod convergence;
+pub mod html;
+pub mod outputs;
 pub mod report;
 pub mod run;
 pub mod spec;

@@ -4,14 +4,12 @@
 //! the min–max spread over directions). Deterministic: same records → same bytes.
 
 use super::spec::SweepSpec;
-use crate::error::write_atomic;
 use crate::error::{Error, Result};
 use crate::trial::TrialRecord;
 use crate::GraspType;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write;
-use std::path::Path;
 
 /// Mean, standard deviation, min and max of a metric over the trials of a group.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -92,7 +90,7 @@ pub struct SummaryRow {
 }
 
 /// Trials by outcome (`held`, `dropped`, …).
-fn count_outcomes<'a>(
+pub(crate) fn count_outcomes<'a>(
     records: impl IntoIterator<Item = &'a TrialRecord>,
 ) -> BTreeMap<String, usize> {
     let mut outcomes = BTreeMap::new();
@@ -261,7 +259,12 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
 
 /// `report.md` text: the outcome counts, then per condition one row per hand × grasp (and
 /// parameter values) with scored/total, misses, drops and failures beside every mean.
-pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord]) -> String {
+pub fn report_md(
+    spec: &SweepSpec,
+    rows: &[SummaryRow],
+    records: &[TrialRecord],
+    figure: bool,
+) -> String {
     let mut s = String::new();
     let outcomes = count_outcomes(records);
     let scored = records
@@ -293,6 +296,10 @@ pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord])
     );
     let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; dropped = touched but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len());
     let _ = writeln!(s, "![VF errors](errors.svg)\n");
+    if figure {
+        let _ = writeln!(s, "![Hands × grasps, perfect data: end of closing and the robot vs human contacts and VFs](fig2.png)\n");
+    }
+    let _ = writeln!(s, "Everything in one page, with every trial's key frames and replay command: [report.html](report.html) (written beside this file by the sweep; not committed to the repository).\n");
     let mut classes: Vec<String> = rows.iter().map(|r| r.condition.clone()).collect();
     classes.sort();
     classes.dedup();
@@ -317,7 +324,7 @@ pub fn report_md(spec: &SweepSpec, rows: &[SummaryRow], records: &[TrialRecord])
     s
 }
 
-fn report_row(r: &SummaryRow, grid: bool) -> String {
+pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
     let st = |x: &Stat| match (x.mean, x.std, x.min, x.max) {
         (Some(m), Some(sd), Some(lo), Some(hi)) if x.n > 1 => {
             format!("{m:.1} ± {sd:.1} [{lo:.1}, {hi:.1}]")
@@ -540,22 +547,4 @@ pub fn errors_svg(rows: &[SummaryRow]) -> Result<String> {
         root.present().map_err(|e| Error::encode("errors.svg", e))?;
     }
     Ok(svg)
-}
-
-/// Writes `trials.csv`, `summary.json`, `report.md` and `errors.svg` into `out`.
-pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
-    let rows = summarize(records);
-    write_atomic(&out.join("trials.csv"), trials_csv(records).as_bytes())?;
-    let outcomes = count_outcomes(records);
-    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "outcomes": outcomes, "rows": rows });
-    write_atomic(
-        &out.join("summary.json"),
-        crate::error::to_json_pretty(&summary, "summary.json")?.as_bytes(),
-    )?;
-    write_atomic(
-        &out.join("report.md"),
-        report_md(spec, &rows, records).as_bytes(),
-    )?;
-    write_atomic(&out.join("errors.svg"), errors_svg(&rows)?.as_bytes())?;
-    Ok(())
 }

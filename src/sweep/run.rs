@@ -3,7 +3,7 @@
 //! keeps every finished trial and `--resume` skips them. Sharding runs a deterministic slice;
 //! `merge` joins shard folders into the same report a single run writes.
 
-use super::report::write_report;
+use super::outputs::write_report;
 use super::spec::{Shard, SweepSpec};
 use crate::error::{io_err, to_json, to_json_pretty, write_atomic, Error, Result};
 use crate::execute::TrialSpec;

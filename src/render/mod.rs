@@ -1,0 +1,11 @@
+//! Pictures of trials (issue «See the grasps»): a CPU ray caster ([`raster`]), key frames and
+//! contact comparisons of a logged trial ([`trial`]), and the hands × grasps figure
+//! ([`figure`]). No GPU and no system libraries; the same log gives the same PNG bytes.
+
+pub mod figure;
+pub mod font;
+pub mod raster;
+pub mod trial;
+
+pub use raster::{draw, Arrow, Camera, Picture, RgbImage, Solid};
+pub use trial::{strip, KeyFrame, LoggedTrial};

@@ -1,0 +1,66 @@
+//! Every output file of a sweep, written from its records (and, for the pictures, its logs):
+//! `trials.csv`, `summary.json`, `errors.svg`, `fig2.png`, `report.md`, `report.html`.
+
+use super::SweepSpec;
+use crate::error::{write_atomic, Result};
+use crate::trial::TrialRecord;
+use std::path::Path;
+
+/// Writes `trials.csv`, `summary.json`, `report.md`, `errors.svg` and `report.html` into `out`,
+/// and `fig2.png` when `out/logs/` holds the perfect-data trials' logs.
+pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
+    let rows = super::report::summarize(records);
+    write_atomic(
+        &out.join("trials.csv"),
+        super::report::trials_csv(records).as_bytes(),
+    )?;
+    let outcomes = super::report::count_outcomes(records);
+    let summary = serde_json::json!({ "sweep": spec.name, "trials": records.len(), "failed": records.iter().filter(|r| !r.status.is_ok()).count(), "outcomes": outcomes, "rows": rows });
+    write_atomic(
+        &out.join("summary.json"),
+        crate::error::to_json_pretty(&summary, "summary.json")?.as_bytes(),
+    )?;
+    let svg = super::report::errors_svg(&rows)?;
+    write_atomic(&out.join("errors.svg"), svg.as_bytes())?;
+    // Pictures come from the logs; a log that cannot be drawn costs its picture, not the report.
+    let perfect: Vec<(std::path::PathBuf, crate::execute::TrialSpec)> = records
+        .iter()
+        .filter(|r| r.plan.condition == "none" && r.plan.repeat == 0)
+        .map(|r| {
+            let f = out
+                .join("logs")
+                .join(format!("{}.mcap", TrialRecord::file_stem(&r.plan.id)));
+            (f, r.plan.clone())
+        })
+        .filter(|(f, _)| f.is_file())
+        .collect();
+    let figure = if perfect.is_empty() {
+        None
+    } else {
+        match crate::render::figure::figure_of(&perfect) {
+            Ok(img) => {
+                let png = img.png();
+                write_atomic(&out.join("fig2.png"), &png)?;
+                Some(png)
+            }
+            Err(e) => {
+                eprintln!("warning: no fig2.png: {e}");
+                None
+            }
+        }
+    };
+    let md = super::report::report_md(spec, &rows, records, figure.is_some());
+    write_atomic(&out.join("report.md"), md.as_bytes())?;
+    let pictures = super::html::trial_pictures(out, records);
+    let html = super::html::report_html(
+        spec,
+        &rows,
+        records,
+        &md,
+        &svg,
+        figure.as_deref(),
+        &pictures,
+    );
+    write_atomic(&out.join("report.html"), html.as_bytes())?;
+    Ok(())
+}
