@@ -165,6 +165,10 @@ pub enum Command {
         /// last picture.
         #[arg(long)]
         comparison: bool,
+        /// Camera direction AZIMUTH,ELEVATION in degrees (azimuth about +z from +x, elevation
+        /// above the table); default: chosen to face the grasp.
+        #[arg(long)]
+        view: Option<String>,
         /// Output PNG.
         #[arg(long)]
         out: PathBuf,

@@ -461,6 +461,31 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
             &["flipped.mcap", "CRC"],
         ),
         case_owned(
+            "render a log with a flipped bit in a chunk",
+            vec![
+                "render".into(),
+                s(&d.join("flipped.mcap")),
+                "--out".into(),
+                s(&d.join("flipped.png")),
+            ],
+            &["flipped.mcap", "CRC"],
+        ),
+        case_owned(
+            "render an empty file",
+            vec![
+                "render".into(),
+                s(&d.join("empty.mcap")),
+                "--out".into(),
+                s(&d.join("empty.png")),
+            ],
+            &["empty.mcap", "empty file"],
+        ),
+        case_owned(
+            "a figure of a folder that is not a sweep",
+            vec!["figure".into(), s(&d.join("no_such_sweep"))],
+            &["no_such_sweep"],
+        ),
+        case_owned(
             "replay a log with a flipped bit in a chunk",
             vec![
                 "replay".into(),

@@ -253,6 +253,14 @@ fn a_sweep_writes_the_figure_and_a_self_contained_report_html() {
         );
         assert!(out.join(format!("logs/{stem}.mcap")).is_file());
     }
+    assert_eq!(
+        html.matches("<table class=\"contacts\">").count()
+            + html
+                .matches("No hand–object contact at the end of closing")
+                .count(),
+        ids.len(),
+        "a contact table (or the word that there was none) per trial"
+    );
     assert!(html.len() < 1_000_000, "{} bytes for 8 trials", html.len());
     // The same sweep again gives the same report bytes.
     let again = small_sweep("report_html_again", true);
@@ -307,6 +315,19 @@ fn without_logs_the_report_says_so_and_figure_and_render_are_clear_errors() {
     let (code, err) = run(&["render", l, "--size", "10x0", "--out", "/tmp/x.png"]);
     assert_eq!(code, Some(2));
     assert!(err.contains("--size"), "{err}");
+    let (code, err) = run(&["render", l, "--view", "30,90", "--out", "/tmp/x.png"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("--view '30,90'"), "{err}");
+    let views: Vec<Vec<u8>> = ["10,20", "190,20"]
+        .iter()
+        .map(|v| {
+            let p = out.join(format!("view{}.png", &v[..2]));
+            let (code, err) = run(&["render", l, "--view", v, "--out", p.to_str().unwrap()]);
+            assert_eq!(code, Some(0), "{err}");
+            std::fs::read(p).unwrap()
+        })
+        .collect();
+    assert_ne!(views[0], views[1], "--view moves the camera");
     let (code, err) = run(&["render", l, "--out", l]);
     assert_eq!(code, Some(2), "{err}");
     assert_eq!(std::fs::read(&log).unwrap(), *bytes, "the log is unchanged");

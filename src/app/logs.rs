@@ -96,17 +96,39 @@ fn parse_size(s: &str) -> Result<(usize, usize)> {
     Ok((w, h))
 }
 
+fn parse_view(s: &str) -> Result<(f32, f32)> {
+    let bad = || {
+        Error::Usage(format!(
+            "--view '{s}': expected AZIMUTH,ELEVATION in degrees, elevation in [-89, 89]"
+        ))
+    };
+    let (a, e) = s.split_once(',').ok_or_else(bad)?;
+    let (a, e): (f32, f32) = (
+        a.trim().parse().map_err(|_| bad())?,
+        e.trim().parse().map_err(|_| bad())?,
+    );
+    if !a.is_finite() || !e.is_finite() || e.abs() > 89.0 {
+        return Err(bad());
+    }
+    Ok((a, e))
+}
+
 /// `render LOG --frames ... --out PNG`.
 pub(super) fn render(
     log: &Path,
     frames: &str,
     size: &str,
     comparison: bool,
+    view: Option<&str>,
     out: &Path,
 ) -> Result<i32> {
     let (w, h) = parse_size(size)?;
+    let view = view.map(parse_view).transpose()?;
     crate::error::refuse_input_as_output(out, log, "the log being drawn")?;
-    let t = crate::render::LoggedTrial::from_log(&crate::replay::read_log(log)?)?;
+    let mut t = crate::render::LoggedTrial::from_log(&crate::log::read::read_log(log)?)?;
+    if let Some((az, el)) = view {
+        t.set_view(az, el);
+    }
     let have = t.key_frames();
     let names: Vec<String> = have.iter().map(|k| k.name.clone()).collect();
     let mut chosen = Vec::new();

@@ -51,12 +51,19 @@ pub struct KeyFrame {
     pub t: f32,
 }
 
-/// A contact as logged (world frame).
+/// A hand–object contact as logged at the end of closing (world frame).
 #[derive(Clone, Debug)]
-struct LoggedContact {
-    point: Vec3,
-    normal: Vec3,
-    force_n: f32,
+pub struct LoggedContact {
+    /// Hand link.
+    pub link: String,
+    /// Its real finger (`palm` for the palm).
+    pub finger: String,
+    /// Contact point, world, m.
+    pub point: Vec3,
+    /// Unit normal into the object.
+    pub normal: Vec3,
+    /// Normal force, N.
+    pub force_n: f32,
 }
 
 /// A VF or contact in the object frame (position, unit normal into the object).
@@ -76,6 +83,7 @@ pub struct LoggedTrial {
     tf: Vec<(f32, BTreeMap<String, Pose>)>,
     events: Vec<(f32, String)>,
     t_close: f32,
+    view: Option<Vec3>,
     contacts: Vec<LoggedContact>,
     robot_vfs: Vec<Oriented>,
     human_vfs: Vec<Oriented>,
@@ -197,6 +205,8 @@ impl LoggedTrial {
                         if let (Some(point), Some(normal)) = (arr3(&c["point"]), arr3(&c["normal"]))
                         {
                             contacts.push(LoggedContact {
+                                link: c["link"].as_str().unwrap_or("").to_string(),
+                                finger: c["finger"].as_str().unwrap_or("").to_string(),
                                 point,
                                 normal: normal.normalize_or_zero(),
                                 force_n: c["force_n"].as_f64().unwrap_or(0.0) as f32,
@@ -227,6 +237,7 @@ impl LoggedTrial {
             tf,
             events,
             t_close,
+            view: None,
             contacts,
             robot_vfs,
             human_vfs,
@@ -240,6 +251,11 @@ impl LoggedTrial {
         self.models
             .hand(&self.hand)
             .expect("from_log loaded the trial's hand")
+    }
+
+    /// The hand–object contacts at the end of closing.
+    pub fn contacts(&self) -> &[LoggedContact] {
+        &self.contacts
     }
 
     /// The logged events: (t, kind), in log order.
@@ -367,10 +383,21 @@ impl LoggedTrial {
         pic
     }
 
+    /// Looks from azimuth `az_deg` (about +z, from +x) and elevation `el_deg` (above the
+    /// horizon) instead of the automatic view.
+    pub fn set_view(&mut self, az_deg: f32, el_deg: f32) {
+        let (a, e) = (az_deg.to_radians(), el_deg.to_radians());
+        // From the eye towards the scene.
+        self.view = Some(-Vec3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin()));
+    }
+
     /// The direction the camera looks along, chosen to face the grasp: from the side of the
     /// approach (across the palm normal, so fingers and object are seen in profile) and 30°
     /// from above.
     pub fn view_dir(&self) -> Vec3 {
+        if let Some(v) = self.view {
+            return v;
+        }
         let hand = self.hand();
         let poses = self.poses_at(self.t_close);
         let palm = poses

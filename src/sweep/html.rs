@@ -47,6 +47,8 @@ pub struct TrialPictures {
     pub frames: Vec<String>,
     /// Event timeline: (t, kind).
     pub events: Vec<(f32, String)>,
+    /// Hand–object contacts at the end of closing: (real finger, link, normal force N).
+    pub contacts: Vec<(String, String, f32)>,
     /// The log's path relative to the sweep folder.
     pub log: String,
 }
@@ -76,6 +78,11 @@ pub fn trial_pictures(out: &Path, records: &[TrialRecord]) -> Vec<Option<TrialPi
                     strip,
                     frames: frames.into_iter().map(|k| k.name).collect(),
                     events: t.events().to_vec(),
+                    contacts: t
+                        .contacts()
+                        .iter()
+                        .map(|c| (c.finger.clone(), c.link.clone(), c.force_n))
+                        .collect(),
                     log: rel.clone(),
                 })
             };
@@ -260,7 +267,7 @@ pub fn report_html(
             esc(&r.plan.id),
             esc(&r.plan.hand),
             r.grasp,
-            esc(&crate::GraspType::ALL.iter().find(|g| g.id() == r.grasp).map(|g| g.label()).unwrap_or_default()),
+            esc(crate::GraspType::ALL.iter().find(|g| g.id() == r.grasp).map(|g| g.label()).unwrap_or_default()),
             esc(&r.plan.condition),
             r.outcome,
             r.robot_vfs,
@@ -299,6 +306,20 @@ pub fn report_html(
                     .map(|(t, k)| format!("{t:.3} s {}", esc(k)))
                     .collect();
                 let _ = writeln!(s, "{}</p>", ev.join(" → "));
+                if p.contacts.is_empty() {
+                    let _ = writeln!(s, "<p>No hand–object contact at the end of closing.</p>");
+                } else {
+                    let _ = write!(s, "<table class=\"contacts\"><caption>Hand–object contacts at the end of closing</caption><thead><tr><th>finger</th><th>link</th><th>normal force (N)</th></tr></thead><tbody>");
+                    for (f, l, n) in &p.contacts {
+                        let _ = write!(
+                            s,
+                            "<tr><td>{}</td><td>{}</td><td>{n:.2}</td></tr>",
+                            esc(f),
+                            esc(l)
+                        );
+                    }
+                    let _ = writeln!(s, "</tbody></table>");
+                }
             }
             None => {
                 let _ = writeln!(
