@@ -10,6 +10,10 @@ pub struct Cli {
     /// Folder holding one sub-folder per hand.
     #[arg(long, global = true, default_value = "hands")]
     pub hands_dir: PathBuf,
+    /// A ROS package root for `package://NAME/...` mesh paths (repeatable; searched before
+    /// `ROS_PACKAGE_PATH`): DIR/NAME/... or DIR itself when it is the package NAME.
+    #[arg(long, global = true)]
+    pub package_path: Vec<PathBuf>,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,

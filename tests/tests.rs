@@ -3,6 +3,8 @@
 mod util;
 // Input errors name the file and element; malformed input never panics.
 mod compile;
+// URDF collision meshes (STL, OBJ), package:// paths, mesh objects in trials and logs.
+mod meshes;
 // Forward-kinematics dimensions of the shipped hands against their documented numbers.
 mod dimensions;
 // Physics of closing: free-space preshapes, couplings, Barrett wrap and breakaway.

@@ -102,17 +102,20 @@ fn primitive_entities(
     t: f32,
     color: Value,
 ) -> Value {
-    let (mut cubes, mut spheres, mut cylinders) = (vec![], vec![], vec![]);
+    let (mut cubes, mut spheres, mut cylinders, mut triangles) = (vec![], vec![], vec![], vec![]);
     for s in shapes {
         let p = pose_json(s.origin);
         match s.geometry {
+            // Foxglove's TriangleListPrimitive: three points per triangle.
+            Geometry::Mesh { ref mesh } => triangles.push(json!({ "pose": p, "color": color, "colors": [], "indices": [],
+                "points": mesh.triangles.iter().flat_map(|t| t.iter().map(|&i| { let v = mesh.points[i as usize]; json!({ "x": v.x, "y": v.y, "z": v.z }) })).collect::<Vec<_>>() })),
             Geometry::Box { size } => cubes.push(json!({ "pose": p, "size": { "x": size.x, "y": size.y, "z": size.z }, "color": color })),
             Geometry::Sphere { radius } => spheres.push(json!({ "pose": p, "size": { "x": 2.0 * radius, "y": 2.0 * radius, "z": 2.0 * radius }, "color": color })),
             Geometry::Cylinder { radius, length } => cylinders.push(json!({ "pose": p, "size": { "x": 2.0 * radius, "y": 2.0 * radius, "z": length }, "bottom_scale": 1.0, "top_scale": 1.0, "color": color })),
         }
     }
     json!({ "timestamp": ts(t), "frame_id": frame, "id": id, "lifetime": { "sec": 0, "nsec": 0 }, "frame_locked": true, "metadata": [],
-        "arrows": [], "cubes": cubes, "spheres": spheres, "cylinders": cylinders, "lines": [], "triangles": [], "texts": [], "models": [] })
+        "arrows": [], "cubes": cubes, "spheres": spheres, "cylinders": cylinders, "lines": [], "triangles": triangles, "texts": [], "models": [] })
 }
 
 fn arrow(from: Vec3, dir: Vec3, len: f32, color: Value) -> Value {
@@ -300,10 +303,16 @@ pub fn write(outcome: &TrialOutcome, models: &Models, meta: &LogMeta) -> Result<
         })
         .map_err(|e| log.err(e))?;
     for (name, f, data) in files {
-        let media = if f.extension().is_some_and(|e| e == "urdf") {
-            "application/xml"
-        } else {
-            "application/json"
+        let ext = f
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        let media = match ext.as_str() {
+            "urdf" => "application/xml",
+            "json" => "application/json",
+            "stl" => "model/stl",
+            "obj" => "model/obj",
+            _ => "application/octet-stream",
         };
         log.w
             .attach(&mcap::Attachment {

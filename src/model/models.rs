@@ -26,6 +26,10 @@ pub struct Models {
 }
 
 /// The files of a hand folder, sorted (what a hand is made of).
+fn mesh_files(tree: &crate::model::KinematicTree) -> Vec<PathBuf> {
+    tree.meshes().iter().map(|m| m.file.clone()).collect()
+}
+
 fn dir_files(dir: &Path) -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map(|rd| {
@@ -84,7 +88,9 @@ impl Models {
         let mut loaded = BTreeMap::new();
         for (h, dir) in hands {
             read_inputs(&dir_files(dir), &mut inputs);
-            loaded.insert(h.clone(), HandModel::load(dir)?);
+            let hand = HandModel::load(dir)?;
+            read_inputs(&mesh_files(&hand.tree), &mut inputs);
+            loaded.insert(h.clone(), hand);
         }
         read_inputs(&dir_files(human_dir), &mut inputs);
         let human = HandModel::load(human_dir)?;
@@ -116,6 +122,7 @@ impl Models {
         for o in std::iter::once(&sc.object).chain(sc.fixtures.iter().map(|(f, _)| f)) {
             files.push(o.path.clone());
             files.push(o.path.with_extension("json"));
+            files.extend(mesh_files(&o.tree));
         }
         read_inputs(&files, &mut self.inputs);
         let name = sc.name.clone();
@@ -200,10 +207,17 @@ impl Models {
                 format!("{folder}/{}", file(&h.tree.path)),
                 h.tree.path.clone(),
             ));
+            // Meshes where the URDF finds them again after extraction (mesh::attach_name).
+            for m in h.tree.meshes() {
+                files.push((format!("{folder}/{}", m.attach_as), m.file.clone()));
+            }
         }
         files.push((format!("scenes/{}", file(&scene.path)), scene.path.clone()));
         for o in std::iter::once(&scene.object).chain(scene.fixtures.iter().map(|(f, _)| f)) {
             files.push((format!("objects/{}", file(&o.path)), o.path.clone()));
+            for m in o.tree.meshes() {
+                files.push((format!("objects/{}", m.attach_as), m.file.clone()));
+            }
             let side = o.path.with_extension("json");
             if side.is_file() {
                 files.push((format!("objects/{}", file(&side)), side));

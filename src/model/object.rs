@@ -150,6 +150,15 @@ pub fn shape_bounds(s: &Shape) -> (Vec3, Vec3) {
         Geometry::Box { size } => size / 2.0,
         Geometry::Cylinder { radius, length } => Vec3::new(radius, radius, length / 2.0),
         Geometry::Sphere { radius } => Vec3::splat(radius),
+        Geometry::Mesh { ref mesh } => {
+            let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for p in &mesh.points {
+                let w = s.origin.transform_point(*p);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+            return (lo, hi);
+        }
     };
     let mut lo = Vec3::splat(f32::INFINITY);
     let mut hi = Vec3::splat(f32::NEG_INFINITY);

@@ -90,6 +90,16 @@ pub fn support(s: &Shape, d: Vec3) -> Vec3 {
             )
         }
         Geometry::Sphere { radius } => c + d * radius,
+        Geometry::Mesh { ref mesh } => {
+            let dl = r.inverse() * d;
+            let p = mesh
+                .points
+                .iter()
+                .copied()
+                .max_by(|a, b| a.dot(dl).total_cmp(&b.dot(dl)))
+                .unwrap_or(Vec3::ZERO);
+            c + r * p
+        }
         Geometry::Cylinder { radius, length } => {
             let a = r * Vec3::Z;
             let side = d - a * d.dot(a);

@@ -2,9 +2,9 @@
 //! limits, masses, finiteness, mimic targets, geometry) and every error names the file and the
 //! element, e.g. `hands/barrett/barrett.urdf: joint 'f1_j2': lower 1.2 > upper 0.4`.
 //!
-//! Only standard URDF is accepted: box, cylinder, sphere (and mesh, which this version rejects
-//! with a clear message after checking the file exists). urdf-rs also parses a nonstandard
-//! `<capsule>`; we refuse it so our models load in ROS, MuJoCo and PyBullet too.
+//! Only standard URDF is accepted: box, cylinder, sphere and mesh (STL/OBJ collision meshes,
+//! used as their convex hulls: `mesh`). urdf-rs also parses a nonstandard `<capsule>`; we refuse
+//! it so our models load in ROS, MuJoCo and PyBullet too.
 
 use crate::error::{Error, Result};
 use crate::math::{pose_from_xyz_rpy, Pose, Vec3};
@@ -39,6 +39,11 @@ pub enum Geometry {
     Sphere {
         /// Radius, m.
         radius: f32,
+    },
+    /// A mesh (STL or OBJ), simulated and drawn as its convex hull.
+    Mesh {
+        /// The mesh and its hull (shared: models are cloned per hand, never the mesh).
+        mesh: std::sync::Arc<super::mesh::Mesh>,
     },
 }
 
@@ -161,6 +166,21 @@ pub struct KinematicTree {
 }
 
 impl KinematicTree {
+    /// The collision meshes of every link (each once, in link order).
+    pub fn meshes(&self) -> Vec<&super::mesh::Mesh> {
+        let mut out: Vec<&super::mesh::Mesh> = Vec::new();
+        for l in &self.links {
+            for c in &l.collisions {
+                if let Geometry::Mesh { mesh } = &c.geometry {
+                    if !out.iter().any(|m| m.file == mesh.file) {
+                        out.push(mesh);
+                    }
+                }
+            }
+        }
+        out
+    }
+
     /// Finds a link by name.
     pub fn link(&self, name: &str) -> Option<LinkId> {
         self.links.iter().position(|l| l.name == name).map(LinkId)
@@ -320,24 +340,16 @@ fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geom
             element,
             "<capsule> is not standard URDF (ROS/PyBullet reject it); use a cylinder plus spheres",
         )),
-        urdf_rs::Geometry::Mesh { filename, .. } => {
-            let file = path
-                .parent()
-                .unwrap_or(Path::new("."))
-                .join(filename.trim_start_matches("file://"));
-            if !file.exists() {
-                return Err(Error::invalid(
-                    path,
-                    element,
-                    format!("mesh file '{}' not found", file.display()),
-                ));
-            }
-            return Err(Error::invalid(
-                path,
-                element,
-                format!("mesh collision geometry ('{filename}') is not supported yet; use box, cylinder or sphere"),
-            ));
-        }
+        urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
+            mesh: std::sync::Arc::new(
+                super::mesh::load(
+                    filename,
+                    path.parent().unwrap_or(Path::new(".")),
+                    scale.map_or([1.0; 3], |s| s.0),
+                )
+                .map_err(|why| Error::invalid(path, element, why))?,
+            ),
+        },
     })
 }
 
@@ -441,19 +453,7 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
         for (k, v) in l.visual.iter().enumerate() {
             let vel = format!("link '{}' visual {}", l.name, k);
             pose_of(&v.origin, path, &vel)?;
-            if let urdf_rs::Geometry::Mesh { filename, .. } = &v.geometry {
-                let file = path
-                    .parent()
-                    .unwrap_or(Path::new("."))
-                    .join(filename.trim_start_matches("file://"));
-                if !filename.starts_with("package://") && !file.exists() {
-                    return Err(Error::invalid(
-                        path,
-                        vel,
-                        format!("mesh file '{}' not found", file.display()),
-                    ));
-                }
-            }
+            // Visual meshes are not drawn (the renderer draws collision shapes): ignored.
         }
         links.push(Link {
             name: l.name.clone(),
@@ -698,6 +698,12 @@ pub fn shape_of(g: &Geometry) -> (rapier3d::geometry::SharedShape, Pose) {
             )),
         ),
         Geometry::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
+        Geometry::Mesh { ref mesh } => (
+            SharedShape::convex_mesh(mesh.points.clone(), &mesh.triangles)
+                .or_else(|| SharedShape::convex_hull(&mesh.points))
+                .expect("a mesh's hull was checked to have volume when its URDF was compiled"),
+            Pose::IDENTITY,
+        ),
     }
 }
 

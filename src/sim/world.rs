@@ -98,6 +98,7 @@ pub fn volume(g: &Geometry) -> f32 {
         Geometry::Box { size } => size.x * size.y * size.z,
         Geometry::Cylinder { radius, length } => std::f32::consts::PI * radius * radius * length,
         Geometry::Sphere { radius } => 4.0 / 3.0 * std::f32::consts::PI * radius.powi(3),
+        Geometry::Mesh { .. } => shape_of(g).0.mass_properties(1.0).mass(),
     }
 }
 
