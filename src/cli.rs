@@ -19,6 +19,21 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// `hand` subcommands.
+#[derive(Subcommand, Debug)]
+pub enum HandCmd {
+    /// Scaffold a hand folder from a URDF: palm link, finger chains, flexion vs abduction
+    /// joints, a proposed palm frame and pad, `power` and `precision` preshapes and a mapping of
+    /// the six grasps, every inferred value listed in review.json.
+    Init {
+        /// The hand's URDF (collision meshes and package:// paths allowed).
+        urdf: PathBuf,
+        /// The hand folder to create (must not exist or be empty).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
 /// `vision` subcommands.
 #[derive(Subcommand, Debug)]
 pub enum VisionCmd {
@@ -152,6 +167,12 @@ pub enum Command {
         /// csv or json.
         #[arg(long, default_value = "csv")]
         format: String,
+    },
+    /// Hand folders: `hand init URDF --out DIR` scaffolds one from a bare URDF.
+    Hand {
+        /// What to do.
+        #[command(subcommand)]
+        action: HandCmd,
     },
     /// Draw a logged trial as a PNG: one key frame (default: the end of closing, with the
     /// contact-force arrows) or a strip of several side by side.

@@ -5,6 +5,8 @@ mod util;
 mod compile;
 // URDF collision meshes (STL, OBJ), package:// paths, mesh objects in trials and logs.
 mod meshes;
+// hand init: a hand folder scaffolded from a bare URDF.
+mod hand_init;
 // Forward-kinematics dimensions of the shipped hands against their documented numbers.
 mod dimensions;
 // Physics of closing: free-space preshapes, couplings, Barrett wrap and breakaway.

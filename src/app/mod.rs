@@ -93,6 +93,9 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             what,
             format,
         } => logs::export(log, trial.as_deref(), what, format),
+        Command::Hand {
+            action: crate::cli::HandCmd::Init { urdf, out },
+        } => models::hand_init(urdf, out),
         Command::Render {
             log,
             frames,

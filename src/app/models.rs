@@ -40,7 +40,11 @@ pub fn validate_path(path: &Path) -> Result<Validated> {
 
 fn describe(v: &Validated) -> String {
     match v {
-        Validated::Hand(h) => HandReport::new(h).to_string(),
+        Validated::Hand(h) => {
+            let mut s = HandReport::new(h).to_string();
+            s.push_str(&review_notes(&h.dir));
+            s
+        }
         Validated::Object(o) => {
             let (lo, hi) = o.bounds();
             let s = (hi - lo) * 1e3;
@@ -289,4 +293,81 @@ pub(super) fn vf(contacts: &Path, against: Option<&Path>, json: bool) -> Result<
         }
     }
     Ok(0)
+}
+
+/// `hand init URDF --out DIR`.
+pub(super) fn hand_init(urdf: &Path, out: &Path) -> Result<i32> {
+    if out.exists()
+        && std::fs::read_dir(out)
+            .map_err(|e| crate::error::io_err(out, e))?
+            .next()
+            .is_some()
+    {
+        return Err(Error::Usage(format!(
+            "{}: exists and is not empty; hand init writes a new hand folder (choose another --out)",
+            out.display()
+        )));
+    }
+    let s = crate::model::init::scaffold(urdf)?;
+    std::fs::create_dir_all(out).map_err(|e| crate::error::io_err(out, e))?;
+    let pretty = |v: &serde_json::Value, what: &str| crate::error::to_json_pretty(v, what);
+    let review = serde_json::json!({ "version": 1, "source": urdf.display().to_string(), "unreviewed": s.review });
+    for (name, text) in [
+        (s.urdf_file.clone(), s.urdf.clone()),
+        ("hand.json".to_string(), pretty(&s.hand_json, "hand.json")?),
+        (
+            "preshapes.json".to_string(),
+            pretty(&s.preshapes_json, "preshapes.json")?,
+        ),
+        (
+            "mapping.json".to_string(),
+            pretty(&s.mapping_json, "mapping.json")?,
+        ),
+        ("review.json".to_string(), pretty(&review, "review.json")?),
+    ] {
+        crate::error::write_atomic(&out.join(&name), text.as_bytes())?;
+    }
+    // The scaffold must load as a hand; if it does not, say what to fix (the files stay).
+    let hand = crate::model::HandModel::load(out)?;
+    println!(
+        "wrote {} ({}, hand.json, preshapes.json, mapping.json, review.json): palm link '{}', fingers {}, {} closing and {} abduction joints",
+        out.display(),
+        s.urdf_file,
+        s.palm_link,
+        s.fingers[1..].join(", "),
+        s.closing.len(),
+        s.abduction.len()
+    );
+    println!("inferred (review each, then delete review.json):");
+    for r in &s.review {
+        println!("  - {r}");
+    }
+    println!("next: graspmap validate {} ; graspmap close --hand {} --preshape power --object objects/large_cylinder.urdf", out.display(), out.display());
+    let _ = hand;
+    Ok(0)
+}
+
+/// What a scaffolded hand folder still needs a human to decide (its `review.json`, written by
+/// `hand init`; deleting it marks the hand reviewed).
+fn review_notes(dir: &Path) -> String {
+    let f = dir.join("review.json");
+    let Ok(text) = std::fs::read_to_string(&f) else {
+        return String::new();
+    };
+    let items: Vec<String> = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v["unreviewed"].as_array().cloned())
+        .unwrap_or_default()
+        .iter()
+        .filter_map(|x| x.as_str().map(String::from))
+        .collect();
+    let mut s = format!(
+        "  NEEDS REVIEW ({}; delete it when every item is checked): {} inferred decisions\n",
+        f.display(),
+        items.len()
+    );
+    for i in items {
+        s.push_str(&format!("    - {i}\n"));
+    }
+    s
 }

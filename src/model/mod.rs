@@ -2,6 +2,7 @@
 //! across trials (`Send + Sync`); nothing here is mutated by a trial.
 
 pub mod hand;
+pub mod init;
 pub mod mesh;
 pub mod models;
 pub mod object;

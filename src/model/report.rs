@@ -250,13 +250,24 @@ impl fmt::Display for HandReport {
             if j.kind == JointKind::Fixed {
                 continue;
             }
+            let slider = j.kind == JointKind::Prismatic;
             let lim = j
                 .limits
-                .map(|l| format!("[{:.1}, {:.1}] deg", l[0].to_degrees(), l[1].to_degrees()))
+                .map(|l| {
+                    if slider {
+                        format!("[{:.1}, {:.1}] mm", l[0] * 1e3, l[1] * 1e3)
+                    } else {
+                        format!("[{:.1}, {:.1}] deg", l[0].to_degrees(), l[1].to_degrees())
+                    }
+                })
                 .unwrap_or_default();
             let role = match (&j.mimic, j.actuated) {
                 (Some(m), _) => format!("coupled: {m}"),
-                (None, true) => format!("actuated, stall {:.2} N·m", j.effort.unwrap_or(0.0)),
+                (None, true) => format!(
+                    "actuated, stall {:.2} {}",
+                    j.effort.unwrap_or(0.0),
+                    if slider { "N" } else { "N·m" }
+                ),
                 _ => String::new(),
             };
             writeln!(

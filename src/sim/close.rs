@@ -167,8 +167,16 @@ pub fn close(
             let reached = (d.target - q) * d.dir < 2e-3;
             // Stall = less progress than stall_velocity·dwell over a dwell window; robust to the
             // jitter of a finger pressed against an object or a limit.
+            // A slider's stall speed is in m/s: at most a fifth of its closing speed (the
+            // rad/s default would call any slow jaw stalled).
+            let stall_v =
+                if hand.tree.joints[d.joint.0].kind == crate::model::urdf::JointKind::Prismatic {
+                    params.stall_velocity.min(0.2 * d.velocity.abs())
+                } else {
+                    params.stall_velocity
+                };
             if d.anchor.1.is_nan()
-                || (q - d.anchor.1).abs() > params.stall_velocity * params.stall_dwell_s
+                || (q - d.anchor.1).abs() > stall_v * params.stall_dwell_s
                 || w.t - d.started < warmup
             {
                 d.anchor = (w.t, q);

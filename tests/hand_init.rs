@@ -1,0 +1,279 @@
+//! `graspmap hand init`: from a bare URDF to a hand folder that loads, validates (naming what
+//! needs review) and closes on an object. Checked against the shipped hands' own hand.json (the
+//! answers a human gave) and on a mesh gripper found through package://.
+use super::util::*;
+use graspmap::math::Vec3;
+use graspmap::model::init::{scaffold, PALM_FRAME};
+use graspmap::model::mesh::write_stl;
+use graspmap::model::HandModel;
+use std::collections::BTreeSet;
+use std::process::Command;
+
+fn graspmap(args: &[&str]) -> (i32, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(args)
+        .env_remove("ROS_PACKAGE_PATH")
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Real fingers in contact, from `close`'s "contacts: N points on fingers [a, b]" line.
+fn fingers_in_contact(out: &str) -> BTreeSet<String> {
+    let l = out
+        .lines()
+        .find(|l| l.contains("points on fingers"))
+        .unwrap();
+    let inner = &l[l.find('[').unwrap() + 1..l.find(']').unwrap()];
+    inner
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect()
+}
+
+#[test]
+fn the_barrett_scaffold_matches_the_shipped_hand_and_closes_on_the_can() {
+    let s = scaffold(&hand_dir("barrett").join("barrett.urdf")).unwrap();
+    assert_eq!(s.palm_link, "base");
+    assert_eq!(s.abduction, vec!["f1_j1".to_string()]);
+    let closing: BTreeSet<&str> = s.closing.iter().map(|(j, _)| j.as_str()).collect();
+    assert_eq!(closing, BTreeSet::from(["f1_j2", "f2_j2", "f3_j2"]));
+    for (j, t) in &s.closing {
+        assert_close(*t, 2.443, 1e-3, j);
+    }
+    // Each inferred finger holds the links of one shipped finger.
+    let shipped = load_hand("barrett");
+    let d = setup("init_barrett");
+    let out = d.join("barrett_scaffold");
+    let (code, text, err) = graspmap(&[
+        "hand",
+        "init",
+        "hands/barrett/barrett.urdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let h = HandModel::load(&out).unwrap();
+    assert_eq!(h.fingers.len(), 4, "palm + three fingers");
+    for f in shipped.fingers.iter().filter(|f| f.name != "palm") {
+        let want: BTreeSet<String> = f
+            .links
+            .iter()
+            .map(|l| shipped.tree.links[l.0].name.clone())
+            .collect();
+        assert!(
+            h.fingers.iter().any(|g| {
+                let got: BTreeSet<String> = g
+                    .links
+                    .iter()
+                    .map(|l| h.tree.links[l.0].name.clone())
+                    .collect();
+                got == want
+            }),
+            "no scaffold finger holds exactly {want:?}"
+        );
+    }
+    // The proposed palm frame is the one a human chose for the shipped hand.
+    let (a, b) = (shipped.base_t_palm(), h.base_t_palm());
+    assert!(
+        (a.translation - b.translation).length() < 1e-3,
+        "palm origin {:?} vs shipped {:?}",
+        b.translation,
+        a.translation
+    );
+    assert!(
+        (a.rotation * Vec3::Z).dot(b.rotation * Vec3::Z) > 0.999,
+        "palm normal"
+    );
+    assert_eq!(h.tree.links[h.palm.0].name, PALM_FRAME);
+    // validate names what needs review; close wraps the can with all three fingers and the palm.
+    let (code, text, _) = graspmap(&["validate", out.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(
+        text.contains("NEEDS REVIEW") && text.contains("palm frame"),
+        "{text}"
+    );
+    let (code, text, err) = graspmap(&[
+        "close",
+        "--hand",
+        out.to_str().unwrap(),
+        "--preshape",
+        "power",
+        "--object",
+        "objects/large_cylinder.urdf",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let f = fingers_in_contact(&text);
+    assert!(f.len() >= 4 && f.contains("palm"), "{f:?}");
+    // A second init into the same folder is refused and changes nothing.
+    let before = std::fs::read(out.join("hand.json")).unwrap();
+    let (code, _, err) = graspmap(&[
+        "hand",
+        "init",
+        "hands/barrett/barrett.urdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not empty"), "{err}");
+    assert_eq!(std::fs::read(out.join("hand.json")).unwrap(), before);
+}
+
+#[test]
+fn the_karlsruhe_scaffold_finds_five_fingers_and_the_palm_normal() {
+    let s = scaffold(&hand_dir("karlsruhe").join("karlsruhe.urdf")).unwrap();
+    assert_eq!(s.fingers.len(), 6, "palm + five digits: {:?}", s.fingers);
+    let shipped = load_hand("karlsruhe");
+    let d = setup("init_karlsruhe");
+    let out = d.join("k");
+    let (code, text, err) = graspmap(&[
+        "hand",
+        "init",
+        "hands/karlsruhe/karlsruhe.urdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let h = HandModel::load(&out).unwrap();
+    let (a, b) = (shipped.base_t_palm(), h.base_t_palm());
+    let cos = (a.rotation * Vec3::Z).dot(b.rotation * Vec3::Z);
+    assert!(
+        cos > 0.98,
+        "palm normal within 11° of the shipped one: cos {cos}"
+    );
+    // The flexion joints close towards their upper limits (the SVH's flexion convention).
+    for j in ["index_proximal", "middle_proximal", "ring", "pinky"] {
+        let (_, t) = s.closing.iter().find(|(n, _)| n == j).unwrap();
+        let lim = shipped.tree.joints[shipped.tree.joint(j).unwrap().0]
+            .limit
+            .unwrap();
+        assert!(
+            *t > lim.lower + 0.5 * (lim.upper - lim.lower),
+            "{j} closes up: {t}"
+        );
+    }
+}
+
+fn box_mesh(dir: &std::path::Path, name: &str, lo: Vec3, hi: Vec3) {
+    let v: Vec<Vec3> = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .collect();
+    let t = [
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
+    ];
+    write_stl(&dir.join(name), &v, &t).unwrap();
+}
+
+#[test]
+fn a_mesh_gripper_from_a_ros_package_is_scaffolded_and_grips() {
+    let d = setup("init_gripper");
+    let pkg = d.join("ws/toy_gripper_description");
+    let meshes = pkg.join("meshes");
+    std::fs::create_dir_all(&meshes).unwrap();
+    std::fs::create_dir_all(pkg.join("urdf")).unwrap();
+    box_mesh(
+        &meshes,
+        "base.stl",
+        Vec3::new(-0.05, -0.06, -0.02),
+        Vec3::new(0.05, 0.06, 0.0),
+    );
+    box_mesh(
+        &meshes,
+        "finger.stl",
+        Vec3::new(-0.01, -0.006, 0.0),
+        Vec3::new(0.01, 0.006, 0.09),
+    );
+    let inertial = r#"<inertial><mass value="0.05"/><inertia ixx="2e-5" iyy="2e-5" izz="2e-6" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+    let urdf = format!(
+        r#"<?xml version="1.0"?>
+<robot name="toy_gripper">
+  <link name="hand"><inertial><mass value="0.5"/><inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><geometry><mesh filename="package://toy_gripper_description/meshes/base.dae"/></geometry></visual>
+    <collision><geometry><mesh filename="package://toy_gripper_description/meshes/base.stl"/></geometry></collision></link>
+  <link name="left_finger">{inertial}<collision><geometry><mesh filename="package://toy_gripper_description/meshes/finger.stl"/></geometry></collision></link>
+  <link name="right_finger">{inertial}<collision><geometry><mesh filename="package://toy_gripper_description/meshes/finger.stl"/></geometry></collision></link>
+  <joint name="left_joint" type="prismatic"><parent link="hand"/><child link="left_finger"/>
+    <origin xyz="0 0.05 0"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.045" effort="40" velocity="0.1"/></joint>
+  <joint name="right_joint" type="prismatic"><parent link="hand"/><child link="right_finger"/>
+    <origin xyz="0 -0.05 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0.045" effort="40" velocity="0.1"/>
+    <mimic joint="left_joint" multiplier="1" offset="0"/></joint>
+</robot>
+"#
+    );
+    let u = write(&pkg.join("urdf"), "toy_gripper.urdf", &urdf);
+    let out = d.join("hands/toy");
+    // Without the package root: the error names the URDF, the link and the mesh.
+    let (code, _, err) = graspmap(&[
+        "hand",
+        "init",
+        u.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("toy_gripper.urdf")
+            && err.contains("link 'hand'")
+            && err.contains("package://toy_gripper_description/meshes/base.stl"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written on error");
+    let ws = d.join("ws");
+    let (code, text, err) = graspmap(&[
+        "hand",
+        "init",
+        u.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--package-path",
+        ws.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(
+        text.contains("mean finger direction"),
+        "two fingers: {text}"
+    );
+    let s = scaffold(&u);
+    assert!(s.is_err(), "without the package path the library errs too");
+    // The scaffold loads (meshes through the package path) and the gripper closes on a block.
+    let (code, text, err) = graspmap(&[
+        "close",
+        "--hand",
+        out.to_str().unwrap(),
+        "--preshape",
+        "power",
+        "--object",
+        "objects/medium_cylinder.urdf",
+        "--package-path",
+        ws.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let f = fingers_in_contact(&text);
+    assert!(
+        f.contains("left_finger") && f.contains("right_finger"),
+        "both jaws touch: {f:?}\n{text}"
+    );
+}
