@@ -277,3 +277,54 @@ fn a_mesh_gripper_from_a_ros_package_is_scaffolded_and_grips() {
         "both jaws touch: {f:?}\n{text}"
     );
 }
+
+#[test]
+fn the_shipped_franka_gripper_loads_its_stl_meshes_and_grips_with_both_jaws() {
+    let h = load_hand("franka");
+    let meshes = h.tree.meshes();
+    assert_eq!(meshes.len(), 2, "hand.stl and finger.stl");
+    assert!(meshes.iter().all(|m| m.file.extension().unwrap() == "stl"));
+    assert_eq!(h.fingers.len(), 3);
+    let (code, text, err) = graspmap(&[
+        "close",
+        "--hand",
+        "franka",
+        "--preshape",
+        "open",
+        "--object",
+        "objects/large_cylinder.urdf",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert_eq!(
+        fingers_in_contact(&text),
+        BTreeSet::from(["left".to_string(), "right".to_string()])
+    );
+    // The jaws stop on the 66 mm can: 33 mm each side of the palm axis.
+    let ys: Vec<f32> = text
+        .lines()
+        .filter(|l| l.contains("_finger p ["))
+        .map(|l| {
+            let inner = &l[l.find("p [").unwrap() + 3..];
+            inner
+                .split_whitespace()
+                .nth(1)
+                .unwrap()
+                .parse::<f32>()
+                .unwrap()
+        })
+        .collect();
+    assert!(!ys.is_empty());
+    for y in ys {
+        assert!((y.abs() - 33.0).abs() < 1.5, "jaw contact at y = {y} mm");
+    }
+    // A mapped trial of the handle holds (the 25 mm handle between the jaws).
+    let (code, text, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/small_diameter.json",
+        "--hand",
+        "franka",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("-> held"), "{text}");
+}
