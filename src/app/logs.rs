@@ -152,16 +152,11 @@ pub(super) fn render(
     if chosen.is_empty() && !comparison {
         return Err(Error::Usage("--frames names no key frame".into()));
     }
-    let mut img = crate::render::strip(&t, &chosen, w, h);
-    if chosen.is_empty() {
-        img = t.comparison(w, h);
-    } else if comparison {
-        let cmp = t.comparison(w, h);
-        let mut both = crate::render::RgbImage::filled(img.width + 2 + w, h, [255, 255, 255]);
-        both.blit(&img, 0, 0);
-        both.blit(&cmp, img.width + 2, 0);
-        img = both;
-    }
+    let img = match (chosen.is_empty(), comparison) {
+        (true, _) => t.comparison(w, h),
+        (false, false) => crate::render::strip(&t, &chosen, w, h),
+        (false, true) => crate::render::strip_with_comparison(&t, &chosen, w, h),
+    };
     crate::error::write_atomic(out, &img.png())?;
     let shown: Vec<String> = chosen
         .iter()

@@ -328,7 +328,7 @@ pub(super) fn hand_init(urdf: &Path, out: &Path) -> Result<i32> {
         crate::error::write_atomic(&out.join(&name), text.as_bytes())?;
     }
     // The scaffold must load as a hand; if it does not, say what to fix (the files stay).
-    let hand = crate::model::HandModel::load(out)?;
+    crate::model::HandModel::load(out)?;
     println!(
         "wrote {} ({}, hand.json, preshapes.json, mapping.json, review.json): palm link '{}', fingers {}, {} closing and {} abduction joints",
         out.display(),
@@ -343,7 +343,6 @@ pub(super) fn hand_init(urdf: &Path, out: &Path) -> Result<i32> {
         println!("  - {r}");
     }
     println!("next: graspmap validate {} ; graspmap close --hand {} --preshape power --object objects/large_cylinder.urdf", out.display(), out.display());
-    let _ = hand;
     Ok(0)
 }
 

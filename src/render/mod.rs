@@ -8,4 +8,4 @@ pub mod raster;
 pub mod trial;
 
 pub use raster::{draw, Arrow, Camera, Picture, RgbImage, Solid};
-pub use trial::{strip, KeyFrame, LoggedTrial};
+pub use trial::{strip, strip_with_comparison, KeyFrame, LoggedTrial};

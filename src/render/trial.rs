@@ -508,3 +508,17 @@ pub fn strip(trial: &LoggedTrial, frames: &[KeyFrame], width: usize, height: usi
     }
     out
 }
+
+/// A strip of key frames followed by the contact comparison (2 px gaps).
+pub fn strip_with_comparison(
+    trial: &LoggedTrial,
+    frames: &[KeyFrame],
+    width: usize,
+    height: usize,
+) -> RgbImage {
+    let s = strip(trial, frames, width, height);
+    let mut both = RgbImage::filled(s.width + 2 + width, height, [255, 255, 255]);
+    both.blit(&s, 0, 0);
+    both.blit(&trial.comparison(width, height), s.width + 2, 0);
+    both
+}

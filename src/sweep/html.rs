@@ -69,13 +69,8 @@ pub fn trial_pictures(out: &Path, records: &[TrialRecord]) -> Vec<Option<TrialPi
                 let t = LoggedTrial::from_log(&crate::log::read::read_log(&path)?)?;
                 let frames = t.key_frames();
                 let (w, h) = STRIP_FRAME;
-                let s = crate::render::strip(&t, &frames, w, h);
-                let cmp = t.comparison(w, h);
-                let mut strip = RgbImage::filled(s.width + 2 + w, h, [255, 255, 255]);
-                strip.blit(&s, 0, 0);
-                strip.blit(&cmp, s.width + 2, 0);
                 Ok(TrialPictures {
-                    strip,
+                    strip: crate::render::strip_with_comparison(&t, &frames, w, h),
                     frames: frames.into_iter().map(|k| k.name).collect(),
                     events: t.events().to_vec(),
                     contacts: t
