@@ -174,6 +174,15 @@ pub enum Command {
         #[command(subcommand)]
         action: HandCmd,
     },
+    /// Rank the hands of a finished sweep per grasp and condition (VF errors, scored/trials,
+    /// misses, hold rate, unmatched human VFs): writes compare.md and compare.svg.
+    Compare {
+        /// Sweep output folder (with trials/).
+        dir: PathBuf,
+        /// Output folder (default: DIR).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Draw a logged trial as a PNG: one key frame (default: the end of closing, with the
     /// contact-force arrows) or a strip of several side by side.
     Render {

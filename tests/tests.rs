@@ -7,6 +7,8 @@ mod compile;
 mod meshes;
 // hand init: a hand folder scaffolded from a bare URDF.
 mod hand_init;
+// compare: hands ranked per grasp and condition.
+mod compare;
 // Forward-kinematics dimensions of the shipped hands against their documented numbers.
 mod dimensions;
 // Physics of closing: free-space preshapes, couplings, Barrett wrap and breakaway.

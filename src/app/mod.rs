@@ -96,6 +96,16 @@ pub fn run(mut cli: Cli) -> Result<i32> {
         Command::Hand {
             action: crate::cli::HandCmd::Init { urdf, out },
         } => models::hand_init(urdf, out),
+        Command::Compare { dir, out } => {
+            let out = out.clone().unwrap_or_else(|| dir.clone());
+            let n = crate::sweep::compare::write_compare(dir, &out)?;
+            println!(
+                "compared {n} trials: wrote {} and {}",
+                out.join("compare.md").display(),
+                out.join("compare.svg").display()
+            );
+            Ok(0)
+        }
         Command::Render {
             log,
             frames,

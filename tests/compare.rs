@@ -1,0 +1,74 @@
+//! `graspmap compare`: hands ranked per grasp and condition by what their trials measured.
+use super::util::*;
+use graspmap::sweep::{run_sweep, SweepConfig, SweepSpec};
+use std::path::Path;
+
+#[test]
+fn compare_ranks_the_hands_by_their_scored_vf_errors() {
+    let d = setup("compare");
+    let text = r#"{"version": 1, "name": "cmp", "hands": ["barrett", "karlsruhe", "franka"], "scenes": ["small_diameter", "power_sphere"], "rho_m": [], "seed": 1}"#;
+    let spec = SweepSpec::parse(text, Path::new("c.json")).unwrap();
+    let out = d.join("out");
+    run_sweep(&SweepConfig {
+        spec,
+        hands_dir: repo().join("hands"),
+        scenes_dir: repo().join("scenes"),
+        out: out.clone(),
+        threads: 2,
+        shard: None,
+        resume: false,
+        logs: false,
+        progress: graspmap::sweep::run::Progress::Off,
+    })
+    .unwrap();
+    let records = graspmap::sweep::compare::read_records(&out).unwrap();
+    assert_eq!(records.len(), 6);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(["compare", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    let svg = std::fs::read_to_string(out.join("compare.svg")).unwrap();
+    for h in ["barrett", "karlsruhe", "franka"] {
+        assert!(svg.contains(h), "{h} in the figure's legend");
+    }
+    // Per grasp, the table's rank order is the order of the records' position errors (scored
+    // first, unscored last).
+    for grasp in [2u8, 10] {
+        let mut want: Vec<(bool, f64, String)> = records
+            .iter()
+            .filter(|r| r.grasp == grasp)
+            .map(|r| {
+                (
+                    r.position_error_mm.is_none(),
+                    r.position_error_mm.unwrap_or(f64::INFINITY),
+                    r.plan.hand.clone(),
+                )
+            })
+            .collect();
+        want.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let section = &md[md.find("## Condition `none`").unwrap()..];
+        let got: Vec<String> = section
+            .lines()
+            .filter(|l| l.starts_with(&format!("| {grasp} ")))
+            .map(|l| l.split('|').nth(3).unwrap().trim().to_string())
+            .collect();
+        let want: Vec<String> = want.into_iter().map(|w| w.2).collect();
+        assert_eq!(got, want, "grasp {grasp}");
+    }
+    // No records: a clear error.
+    let empty = d.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
+        .args(["compare", empty.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("empty/trials"));
+}
