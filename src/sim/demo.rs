@@ -34,6 +34,9 @@ pub struct CloseResult {
     pub contacts: Vec<HandContact>,
     /// Largest number of hand link–link contact points seen in any step (must be 0).
     pub max_self_contacts: usize,
+    /// The closing joints that are sliders (their positions print in mm, not degrees).
+    #[serde(default)]
+    pub sliders: Vec<String>,
     /// Joint trace (every 4th step) from the start of closing.
     pub trace: Vec<JointSample>,
     /// How far the object moved, m.
@@ -116,6 +119,13 @@ pub fn run_close(
         outcome,
         contacts,
         max_self_contacts: max_self,
+        sliders: hand
+            .tree
+            .joints
+            .iter()
+            .filter(|j| j.kind == crate::model::urdf::JointKind::Prismatic)
+            .map(|j| j.name.clone())
+            .collect(),
         trace,
         object_displacement_m: moved,
     })
@@ -137,11 +147,16 @@ impl std::fmt::Display for CloseResult {
             }
         )?;
         for j in &self.outcome.joints {
+            let (v, unit) = if self.sliders.contains(&j.joint) {
+                (j.q * 1e3, "mm ")
+            } else {
+                (j.q.to_degrees(), "deg")
+            };
             writeln!(
                 f,
-                "  {:<16} {:>7.1} deg  {}",
+                "  {:<16} {:>7.1} {unit}  {}",
                 j.joint,
-                j.q.to_degrees(),
+                v,
                 if j.stalled {
                     "stalled"
                 } else if j.reached_target {
