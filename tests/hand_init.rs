@@ -258,6 +258,24 @@ fn a_mesh_gripper_from_a_ros_package_is_scaffolded_and_grips() {
     );
     let s = scaffold(&u);
     assert!(s.is_err(), "without the package path the library errs too");
+    // The hand folder may ask for convex decompositions of its meshes; a wrong word is named.
+    let hj = std::fs::read_to_string(out.join("hand.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&hj).unwrap();
+    v["mesh_collision"] = "decompose_please".into();
+    std::fs::write(out.join("hand.json"), v.to_string()).unwrap();
+    let (code, _, err) = graspmap(&[
+        "validate",
+        out.to_str().unwrap(),
+        "--package-path",
+        d.join("ws").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("hand.json") && err.contains("decompose_please"),
+        "{err}"
+    );
+    v["mesh_collision"] = "decomposition".into();
+    std::fs::write(out.join("hand.json"), v.to_string()).unwrap();
     // The scaffold loads (meshes through the package path) and the gripper closes on a block.
     let (code, text, err) = graspmap(&[
         "close",

@@ -302,3 +302,72 @@ fn a_mesh_object_is_grasped_and_its_log_replays_from_the_log_alone() {
     let r = replay(&log, &Changes::default()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(compare_logs(&log, &r.log), None, "bit-identical replay");
 }
+
+#[test]
+fn a_concave_mesh_keeps_its_notch_when_the_model_asks_for_a_convex_decomposition() {
+    let d = setup("mesh_decomposition");
+    std::fs::create_dir_all(d.join("m")).unwrap();
+    // An L-shaped prism (a 60 x 60 mm square with a 40 x 40 mm notch), 20 mm thick.
+    let l = [
+        (0.0, 0.0),
+        (0.06, 0.0),
+        (0.06, 0.02),
+        (0.02, 0.02),
+        (0.02, 0.06),
+        (0.0, 0.06),
+    ];
+    let mut v = Vec::new();
+    for z in [0.0f32, 0.02] {
+        for (x, y) in l {
+            v.push(Vec3::new(x, y, z));
+        }
+    }
+    // Side quads and the two caps (the L split into two rectangles' worth of triangles).
+    let mut t: Vec<[u32; 3]> = Vec::new();
+    for i in 0..6u32 {
+        let j = (i + 1) % 6;
+        t.push([i, j, 6 + j]);
+        t.push([i, 6 + j, 6 + i]);
+    }
+    for [a, b, c] in [[0u32, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]] {
+        t.push([a, c, b]);
+        t.push([6 + a, 6 + b, 6 + c]);
+    }
+    write_stl(&d.join("m/l.stl"), &v, &t).unwrap();
+    let urdf = write(
+        &d,
+        "l.urdf",
+        &object_urdf(r#"<collision><geometry><mesh filename="m/l.stl"/></geometry></collision>"#),
+    );
+    let vol = |decomp: bool| {
+        let tree = graspmap::model::urdf::load_with(
+            &urdf,
+            &graspmap::model::urdf::UrdfOptions {
+                mesh_decomposition: decomp,
+            },
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let g = tree.links[0].collisions[0].geometry.clone();
+        let parts = match &g {
+            Geometry::Mesh { mesh } => mesh.parts.len(),
+            _ => unreachable!(),
+        };
+        let (shape, _) = graspmap::model::urdf::shape_of(&g);
+        // A point in the notch: inside the hull, outside the L.
+        let notch = Vec3::new(0.035, 0.035, 0.01);
+        let inside = shape.contains_point(&graspmap::math::Pose::IDENTITY, notch);
+        (shape.mass_properties(1.0).mass(), parts, inside)
+    };
+    let (hull_v, hull_parts, hull_in) = vol(false);
+    let (dec_v, dec_parts, dec_in) = vol(true);
+    let l_volume = (0.06 * 0.06 - 0.04 * 0.04) * 0.02;
+    assert_eq!(hull_parts, 0);
+    assert!(hull_in, "the hull fills the notch");
+    assert!(dec_parts >= 2, "{dec_parts} parts");
+    assert!(!dec_in, "the decomposition keeps the notch empty");
+    assert!(hull_v > l_volume * 1.2, "hull {hull_v} vs L {l_volume}");
+    assert!(
+        (dec_v - l_volume).abs() < 0.15 * l_volume,
+        "decomposition {dec_v} vs L {l_volume}"
+    );
+}

@@ -107,8 +107,14 @@ fn primitive_entities(
         let p = pose_json(s.origin);
         match s.geometry {
             // Foxglove's TriangleListPrimitive: three points per triangle.
-            Geometry::Mesh { ref mesh } => triangles.push(json!({ "pose": p, "color": color, "colors": [], "indices": [],
-                "points": mesh.triangles.iter().flat_map(|t| t.iter().map(|&i| { let v = mesh.points[i as usize]; json!({ "x": v.x, "y": v.y, "z": v.z }) })).collect::<Vec<_>>() })),
+            Geometry::Mesh { ref mesh } => {
+                let hull = [(mesh.points.clone(), mesh.triangles.clone())];
+                let parts = if mesh.parts.is_empty() { &hull[..] } else { &mesh.parts[..] };
+                for (pts, tris) in parts {
+                    triangles.push(json!({ "pose": p, "color": color, "colors": [], "indices": [],
+                        "points": tris.iter().flat_map(|t| t.iter().map(|&i| { let v = pts[i as usize]; json!({ "x": v.x, "y": v.y, "z": v.z }) })).collect::<Vec<_>>() }));
+                }
+            }
             Geometry::Box { size } => cubes.push(json!({ "pose": p, "size": { "x": size.x, "y": size.y, "z": size.z }, "color": color })),
             Geometry::Sphere { radius } => spheres.push(json!({ "pose": p, "size": { "x": 2.0 * radius, "y": 2.0 * radius, "z": 2.0 * radius }, "color": color })),
             Geometry::Cylinder { radius, length } => cylinders.push(json!({ "pose": p, "size": { "x": 2.0 * radius, "y": 2.0 * radius, "z": length }, "bottom_scale": 1.0, "top_scale": 1.0, "color": color })),

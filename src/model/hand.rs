@@ -206,6 +206,20 @@ struct RawHand {
     joint_gains: BTreeMap<String, Gains>,
     #[serde(default)]
     clutches: Vec<RawClutch>,
+    /// `hull` (default) or `decomposition`: how collision meshes become shapes.
+    #[serde(default)]
+    mesh_collision: MeshCollision,
+}
+
+/// How a hand's collision meshes become shapes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum MeshCollision {
+    /// Each mesh's convex hull (fast; fills concavities).
+    #[default]
+    Hull,
+    /// A V-HACD convex decomposition (keeps concavities; costs more per step).
+    Decomposition,
 }
 fn d_thresh() -> f32 {
     0.2
@@ -307,7 +321,12 @@ impl HandModel {
         }
         let raw: RawHand = read_json(&hand_json)?;
         check_version(&hand_json, raw.version)?;
-        let tree = urdf::load(&dir.join(&raw.urdf))?;
+        let tree = urdf::load_with(
+            &dir.join(&raw.urdf),
+            &urdf::UrdfOptions {
+                mesh_decomposition: raw.mesh_collision == MeshCollision::Decomposition,
+            },
+        )?;
         let name = dir
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())

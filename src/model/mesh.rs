@@ -20,6 +20,9 @@ pub struct Mesh {
     pub points: Vec<Vec3>,
     /// Hull triangles (indices into `points`, counter-clockwise seen from outside).
     pub triangles: Vec<[u32; 3]>,
+    /// Convex parts (points, triangles) of a convex decomposition, when the model asked for one
+    /// (`"mesh_collision": "decomposition"` in hand.json); empty = the hull is the shape.
+    pub parts: Vec<(Vec<Vec3>, Vec<[u32; 3]>)>,
 }
 
 /// The package roots searched for `package://NAME/...`: the URDF folder's `packages/`, then
@@ -97,8 +100,8 @@ pub fn resolve(filename: &str, urdf_dir: &Path) -> Result<PathBuf, String> {
     Err(tried.join(", "))
 }
 
-/// Reads the vertices of an STL or OBJ file (by extension). Err: what is wrong with it.
-pub fn read_vertices(file: &Path) -> Result<Vec<Vec3>, String> {
+/// Reads the vertices and triangles of an STL or OBJ file (by extension). Err: what is wrong.
+pub fn read_mesh(file: &Path) -> Result<(Vec<Vec3>, Vec<[u32; 3]>), String> {
     let ext = file
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
@@ -107,36 +110,57 @@ pub fn read_vertices(file: &Path) -> Result<Vec<Vec3>, String> {
         "stl" => {
             let mut f = std::fs::File::open(file).map_err(|e| e.to_string())?;
             let m = stl_io::read_stl(&mut f).map_err(|e| format!("not a readable STL file: {e}"))?;
-            Ok(m.vertices
+            let v = m
+                .vertices
                 .iter()
                 .map(|v| Vec3::new(v[0], v[1], v[2]))
-                .collect())
+                .collect();
+            let t = m
+                .faces
+                .iter()
+                .map(|f| f.vertices.map(|i| i as u32))
+                .collect();
+            Ok((v, t))
         }
         "obj" => {
             let opts = tobj::LoadOptions {
                 single_index: true,
+                triangulate: true,
                 ..Default::default()
             };
             let (models, _) = tobj::load_obj(file, &opts)
                 .map_err(|e| format!("not a readable OBJ file: {e}"))?;
-            Ok(models
-                .iter()
-                .flat_map(|m| {
+            let (mut v, mut t) = (Vec::new(), Vec::new());
+            for m in &models {
+                let base = v.len() as u32;
+                v.extend(
                     m.mesh
                         .positions
                         .chunks_exact(3)
-                        .map(|p| Vec3::new(p[0], p[1], p[2]))
-                        .collect::<Vec<_>>()
-                })
-                .collect())
+                        .map(|p| Vec3::new(p[0], p[1], p[2])),
+                );
+                t.extend(
+                    m.mesh
+                        .indices
+                        .chunks_exact(3)
+                        .map(|c| [base + c[0], base + c[1], base + c[2]]),
+                );
+            }
+            Ok((v, t))
         }
         "dae" => Err("COLLADA (.dae) meshes are not read; convert the collision mesh to STL or OBJ (e.g. with meshlab or trimesh)".into()),
         _ => Err(format!("unknown mesh format '.{ext}' (STL and OBJ are read)")),
     }
 }
 
-/// Loads a mesh and its convex hull. `scale` is URDF's per-axis scale. Err: the reason.
-pub fn load(filename: &str, urdf_dir: &Path, scale: [f64; 3]) -> Result<Mesh, String> {
+/// Loads a mesh and its convex hull (and, with `decompose`, its convex decomposition by
+/// V-HACD, parry's default parameters). `scale` is URDF's per-axis scale. Err: the reason.
+pub fn load(
+    filename: &str,
+    urdf_dir: &Path,
+    scale: [f64; 3],
+    decompose: bool,
+) -> Result<Mesh, String> {
     let file = resolve(filename, urdf_dir)
         .map_err(|t| format!("mesh '{filename}' not found (looked in {t})"))?;
     let what = |r: String| format!("mesh '{filename}' ({}): {r}", file.display());
@@ -147,11 +171,8 @@ pub fn load(filename: &str, urdf_dir: &Path, scale: [f64; 3]) -> Result<Mesh, St
         return Err(what(format!("scale {scale:?} must be finite and non-zero")));
     }
     let s = Vec3::new(scale[0] as f32, scale[1] as f32, scale[2] as f32);
-    let verts: Vec<Vec3> = read_vertices(&file)
-        .map_err(what)?
-        .into_iter()
-        .map(|v| v * s)
-        .collect();
+    let (verts, tris) = read_mesh(&file).map_err(what)?;
+    let verts: Vec<Vec3> = verts.into_iter().map(|v| v * s).collect();
     if verts.len() < 4 {
         return Err(what(format!(
             "{} vertices: a solid needs at least 4",
@@ -183,12 +204,40 @@ pub fn load(filename: &str, urdf_dir: &Path, scale: [f64; 3]) -> Result<Mesh, St
     if triangles.len() < 4 {
         return Err(what("its convex hull is degenerate (no volume)".into()));
     }
+    let parts = if decompose {
+        if tris
+            .iter()
+            .any(|t| t.iter().any(|&i| i as usize >= verts.len()))
+        {
+            return Err(what(
+                "a triangle refers to a vertex the file does not have".into(),
+            ));
+        }
+        let vh = rapier3d::parry::transformation::vhacd::VHACD::decompose(
+            &Default::default(),
+            &verts,
+            &tris,
+            true,
+        );
+        vh.compute_exact_convex_hulls(&verts, &tris)
+            .into_iter()
+            .filter(|(p, t)| p.len() >= 4 && t.len() >= 4)
+            .collect::<Vec<_>>()
+    } else {
+        Vec::new()
+    };
+    if decompose && parts.is_empty() {
+        return Err(what(
+            "its convex decomposition has no part with volume".into(),
+        ));
+    }
     Ok(Mesh {
         file,
         attach_as: attach_name(filename),
         vertices: verts.len(),
         points,
         triangles,
+        parts,
     })
 }
 

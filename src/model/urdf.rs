@@ -308,7 +308,12 @@ fn pose_of(p: &urdf_rs::Pose, path: &Path, element: &str) -> Result<Pose> {
     Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
 }
 
-fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geometry> {
+fn geometry_of(
+    g: &urdf_rs::Geometry,
+    path: &Path,
+    element: &str,
+    opts: &UrdfOptions,
+) -> Result<Geometry> {
     let pos = |v: f64, what: &str| -> Result<f32> {
         if v.is_finite() && v > 0.0 && v <= MAX_URDF_VALUE {
             Ok(v as f32)
@@ -346,6 +351,7 @@ fn geometry_of(g: &urdf_rs::Geometry, path: &Path, element: &str) -> Result<Geom
                     filename,
                     path.parent().unwrap_or(Path::new(".")),
                     scale.map_or([1.0; 3], |s| s.0),
+                    opts.mesh_decomposition,
                 )
                 .map_err(|why| Error::invalid(path, element, why))?,
             ),
@@ -384,6 +390,24 @@ pub fn load(path: &Path) -> Result<KinematicTree> {
 
 /// Compiles URDF text; `path` is used for error messages and relative mesh paths.
 pub fn compile_str(text: &str, path: &Path) -> Result<KinematicTree> {
+    compile_str_with(text, path, &UrdfOptions::default())
+}
+
+/// How a model wants its URDF compiled.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UrdfOptions {
+    /// Collision meshes as convex decompositions (V-HACD) instead of their hulls.
+    pub mesh_decomposition: bool,
+}
+
+/// Parses and compiles a URDF file with `opts`.
+pub fn load_with(path: &Path, opts: &UrdfOptions) -> Result<KinematicTree> {
+    let text = crate::error::read_to_string(path)?;
+    compile_str_with(&text, path, opts)
+}
+
+/// Compiles URDF text with `opts`.
+pub fn compile_str_with(text: &str, path: &Path, opts: &UrdfOptions) -> Result<KinematicTree> {
     let depth = xml_depth(text);
     if depth > MAX_XML_DEPTH {
         return Err(Error::parse(
@@ -393,11 +417,20 @@ pub fn compile_str(text: &str, path: &Path) -> Result<KinematicTree> {
     }
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| Error::parse(path, format!("not valid URDF: {e}")))?;
-    compile(&robot, path)
+    compile_with(&robot, path, opts)
 }
 
 /// Compiles a parsed `urdf_rs::Robot`.
 pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
+    compile_with(robot, path, &UrdfOptions::default())
+}
+
+/// Compiles a parsed `urdf_rs::Robot` with `opts`.
+pub fn compile_with(
+    robot: &urdf_rs::Robot,
+    path: &Path,
+    opts: &UrdfOptions,
+) -> Result<KinematicTree> {
     if robot.links.is_empty() {
         return Err(Error::invalid(
             path,
@@ -447,7 +480,7 @@ pub fn compile(robot: &urdf_rs::Robot, path: &Path) -> Result<KinematicTree> {
             let cel = format!("link '{}' collision {}", l.name, k);
             collisions.push(Shape {
                 origin: pose_of(&c.origin, path, &cel)?,
-                geometry: geometry_of(&c.geometry, path, &cel)?,
+                geometry: geometry_of(&c.geometry, path, &cel, opts)?,
             });
         }
         for (k, v) in l.visual.iter().enumerate() {
@@ -698,6 +731,16 @@ pub fn shape_of(g: &Geometry) -> (rapier3d::geometry::SharedShape, Pose) {
             )),
         ),
         Geometry::Sphere { radius } => (SharedShape::ball(radius), Pose::IDENTITY),
+        Geometry::Mesh { ref mesh } if !mesh.parts.is_empty() => (
+            SharedShape::compound(
+                mesh.parts
+                    .iter()
+                    .filter_map(|(p, t)| SharedShape::convex_mesh(p.clone(), t))
+                    .map(|s| (Pose::IDENTITY, s))
+                    .collect(),
+            ),
+            Pose::IDENTITY,
+        ),
         Geometry::Mesh { ref mesh } => (
             SharedShape::convex_mesh(mesh.points.clone(), &mesh.triangles)
                 .or_else(|| SharedShape::convex_hull(&mesh.points))
