@@ -294,6 +294,27 @@ fn without_logs_the_report_says_so_and_figure_and_render_are_clear_errors() {
     let (code, err) = run(&["figure", out.to_str().unwrap()]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("logs"), "{err}");
+    // figure --out never overwrites a log it reads.
+    let with_logs = small_sweep("figure_out", true);
+    let victim = std::fs::read_dir(with_logs.join("logs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.to_string_lossy().contains("__none__"))
+        .unwrap();
+    let before = std::fs::read(&victim).unwrap();
+    let (code, err) = run(&[
+        "figure",
+        with_logs.to_str().unwrap(),
+        "--out",
+        victim.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert_eq!(
+        std::fs::read(&victim).unwrap(),
+        before,
+        "the log is unchanged"
+    );
     // A log with an unknown key frame, a bad size, and drawing over the log itself.
     let (_, _, bytes) = trial();
     let log = out.join("t.mcap");

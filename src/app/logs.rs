@@ -182,6 +182,10 @@ pub(super) fn figure(dir: &Path, out: Option<&Path>) -> Result<i32> {
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| dir.join("fig2.png"));
+    // Never over a log it reads.
+    for (log, _) in crate::render::figure::perfect_data_logs(dir)? {
+        crate::error::refuse_input_as_output(&out, &log, "a log the figure is drawn from")?;
+    }
     let img = crate::render::figure::figure(dir)?;
     crate::error::write_atomic(&out, &img.png())?;
     println!("wrote {} ({}x{} px)", out.display(), img.width, img.height);
