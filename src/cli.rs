@@ -199,6 +199,9 @@ pub enum Command {
         /// last picture.
         #[arg(long)]
         comparison: bool,
+        /// Draw the robot (green) and human (magenta) VF arrows over the end-of-closing frame.
+        #[arg(long)]
+        vfs: bool,
         /// Camera direction AZIMUTH,ELEVATION in degrees (azimuth about +z from +x, elevation
         /// above the table); default: chosen to face the grasp.
         #[arg(long)]

@@ -436,3 +436,41 @@ fn the_foxglove_layout_names_only_panels_it_configures_and_topics_a_log_has() {
     assert!(first("/tactile/palm")["total_n"].is_number());
     assert!(first("/vf")["comparison"].is_object());
 }
+
+#[test]
+fn vf_arrows_are_drawn_over_the_grasp_only_when_asked() {
+    use graspmap::render::trial::{HUMAN, ROBOT};
+    let mut lt = logged();
+    let closed = lt.key_frame("closed").unwrap();
+    let cam = lt.camera_for(std::slice::from_ref(&closed), 320, 240);
+    let count = |img: &RgbImage, c: [f32; 3]| {
+        (0..img.height)
+            .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| is_colour(img.at(x, y), c))
+            .count()
+    };
+    let plain = lt.draw(&closed, &cam);
+    assert_eq!(
+        count(&plain, ROBOT) + count(&plain, HUMAN),
+        0,
+        "no VF arrows by default"
+    );
+    lt.show_vfs(true);
+    let img = lt.draw(&closed, &cam);
+    let (robot, human) = lt.vfs_in_world();
+    assert!(!robot.is_empty() && !human.is_empty());
+    for (vfs, c, who) in [(&robot, ROBOT, "robot"), (&human, HUMAN, "human")] {
+        let seen = vfs
+            .iter()
+            .filter(|(p, n)| {
+                let (x, y) = cam.project(*p - *n * 0.02).unwrap();
+                near(&img, x, y, 3, c)
+            })
+            .count();
+        assert!(
+            seen >= 1,
+            "{who}: {seen} of {} VF arrows where the log puts them",
+            vfs.len()
+        );
+    }
+}

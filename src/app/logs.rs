@@ -118,7 +118,7 @@ pub(super) fn render(
     log: &Path,
     frames: &str,
     size: &str,
-    comparison: bool,
+    (comparison, vfs): (bool, bool),
     view: Option<&str>,
     out: &Path,
 ) -> Result<i32> {
@@ -129,6 +129,7 @@ pub(super) fn render(
     if let Some((az, el)) = view {
         t.set_view(az, el);
     }
+    t.show_vfs(vfs);
     let have = t.key_frames();
     let names: Vec<String> = have.iter().map(|k| k.name.clone()).collect();
     let mut chosen = Vec::new();

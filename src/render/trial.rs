@@ -84,6 +84,7 @@ pub struct LoggedTrial {
     events: Vec<(f32, String)>,
     t_close: f32,
     view: Option<Vec3>,
+    show_vfs: bool,
     contacts: Vec<LoggedContact>,
     robot_vfs: Vec<Oriented>,
     human_vfs: Vec<Oriented>,
@@ -238,6 +239,7 @@ impl LoggedTrial {
             events,
             t_close,
             view: None,
+            show_vfs: false,
             contacts,
             robot_vfs,
             human_vfs,
@@ -379,8 +381,45 @@ impl LoggedTrial {
                     colour: FORCE,
                 });
             }
+            if self.show_vfs {
+                // VFs are in the object frame at the end of closing.
+                let o = poses.get("object").copied().unwrap_or(Pose::IDENTITY);
+                for (vfs, colour) in [(&self.robot_vfs, ROBOT), (&self.human_vfs, HUMAN)] {
+                    for v in vfs.iter().filter(|v| v.n != Vec3::ZERO) {
+                        let (p, n) = (o.transform_point(v.p), o.rotation * v.n);
+                        pic.arrow(Arrow {
+                            from: p - n * 0.04,
+                            dir: n,
+                            length: 0.04,
+                            radius: 0.0018,
+                            colour,
+                        });
+                    }
+                }
+            }
         }
         pic
+    }
+
+    /// Also draw the robot (green) and human (magenta) VF arrows, 40 mm, into the object, at the
+    /// end of closing (the seed's Fig. 2 shows them over the grasp).
+    pub fn show_vfs(&mut self, on: bool) {
+        self.show_vfs = on;
+    }
+
+    /// The robot's and the human's VFs in the world at the end of closing: (position, normal).
+    pub fn vfs_in_world(&self) -> (Vec<(Vec3, Vec3)>, Vec<(Vec3, Vec3)>) {
+        let o = self
+            .poses_at(self.t_close)
+            .get("object")
+            .copied()
+            .unwrap_or(Pose::IDENTITY);
+        let w = |vs: &[Oriented]| {
+            vs.iter()
+                .map(|v| (o.transform_point(v.p), o.rotation * v.n))
+                .collect()
+        };
+        (w(&self.robot_vfs), w(&self.human_vfs))
     }
 
     /// Looks from azimuth `az_deg` (about +z, from +x) and elevation `el_deg` (above the
