@@ -42,6 +42,9 @@ pub fn link_colour(hand: &HandModel, li: usize) -> Colour {
     }
 }
 
+/// A point and a unit normal, world frame.
+pub type PointNormal = (Vec3, Vec3);
+
 /// A named instant of a trial.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeyFrame {
@@ -408,7 +411,7 @@ impl LoggedTrial {
     }
 
     /// The robot's and the human's VFs in the world at the end of closing: (position, normal).
-    pub fn vfs_in_world(&self) -> (Vec<(Vec3, Vec3)>, Vec<(Vec3, Vec3)>) {
+    pub fn vfs_in_world(&self) -> (Vec<PointNormal>, Vec<PointNormal>) {
         let o = self
             .poses_at(self.t_close)
             .get("object")
