@@ -1,26 +1,12 @@
 //! `graspmap compare`: hands ranked per grasp and condition by what their trials measured.
 use super::util::*;
-use graspmap::sweep::{run_sweep, SweepConfig, SweepSpec};
-use std::path::Path;
 
 #[test]
 fn compare_ranks_the_hands_by_their_scored_vf_errors() {
     let d = setup("compare");
     let text = r#"{"version": 1, "name": "cmp", "hands": ["barrett", "karlsruhe", "franka"], "scenes": ["small_diameter", "power_sphere"], "rho_m": [], "seed": 1}"#;
-    let spec = SweepSpec::parse(text, Path::new("c.json")).unwrap();
     let out = d.join("out");
-    run_sweep(&SweepConfig {
-        spec,
-        hands_dir: repo().join("hands"),
-        scenes_dir: repo().join("scenes"),
-        out: out.clone(),
-        threads: 2,
-        shard: None,
-        resume: false,
-        logs: false,
-        progress: graspmap::sweep::run::Progress::Off,
-    })
-    .unwrap();
+    run_small_sweep(text, &out, false);
     let records = graspmap::sweep::compare::read_records(&out).unwrap();
     assert_eq!(records.len(), 6);
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))

@@ -10,7 +10,6 @@ use graspmap::model::Models;
 use graspmap::render::trial::{link_colour, FINGERS, FORCE, OBJECT};
 use graspmap::render::{draw, LoggedTrial, RgbImage};
 use graspmap::replay::parse_log;
-use graspmap::sweep::{run_sweep, SweepConfig, SweepSpec};
 use graspmap::trial::{Params, TrialOutcome};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -186,20 +185,8 @@ fn key_frames_follow_the_events_and_renders_are_byte_identical() {
 fn small_sweep(test: &str, logs: bool) -> PathBuf {
     let d = setup(test);
     let text = r#"{"version": 1, "name": "pictures", "hands": ["barrett", "karlsruhe"], "scenes": ["large_diameter", "power_sphere"], "rho_m": [0.05], "directions": 1, "seed": 5}"#;
-    let spec = SweepSpec::parse(text, Path::new("t.json")).unwrap();
     let out = d.join("out");
-    run_sweep(&SweepConfig {
-        spec,
-        hands_dir: repo().join("hands"),
-        scenes_dir: repo().join("scenes"),
-        out: out.clone(),
-        threads: 2,
-        shard: None,
-        resume: false,
-        logs,
-        progress: graspmap::sweep::run::Progress::Off,
-    })
-    .unwrap();
+    run_small_sweep(text, &out, logs);
     out
 }
 

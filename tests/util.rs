@@ -44,3 +44,20 @@ pub fn copy_hand(name: &str, dir: &Path) -> PathBuf {
 pub fn assert_close(a: f32, b: f32, tol: f32, what: &str) {
     assert!((a - b).abs() <= tol, "{what}: {a} vs {b} (tol {tol})");
 }
+
+/// Runs the sweep spec `text` into `out` (repository hands and scenes, 2 threads, no progress).
+pub fn run_small_sweep(text: &str, out: &Path, logs: bool) {
+    let spec = graspmap::sweep::SweepSpec::parse(text, Path::new("test.json")).unwrap();
+    graspmap::sweep::run_sweep(&graspmap::sweep::SweepConfig {
+        spec,
+        hands_dir: repo().join("hands"),
+        scenes_dir: repo().join("scenes"),
+        out: out.to_path_buf(),
+        threads: 2,
+        shard: None,
+        resume: false,
+        logs,
+        progress: graspmap::sweep::run::Progress::Off,
+    })
+    .unwrap();
+}

@@ -183,11 +183,18 @@ pub(super) fn figure(dir: &Path, out: Option<&Path>) -> Result<i32> {
     let out = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| dir.join("fig2.png"));
+    let logs = crate::render::figure::perfect_data_logs(dir)?;
     // Never over a log it reads.
-    for (log, _) in crate::render::figure::perfect_data_logs(dir)? {
-        crate::error::refuse_input_as_output(&out, &log, "a log the figure is drawn from")?;
+    for (log, _) in &logs {
+        crate::error::refuse_input_as_output(&out, log, "a log the figure is drawn from")?;
     }
-    let img = crate::render::figure::figure(dir)?;
+    if logs.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: no perfect-data trial logs (condition 'none') in logs/; run the sweep with logs",
+            dir.display()
+        )));
+    }
+    let img = crate::render::figure::figure_of(&logs)?;
     crate::error::write_atomic(&out, &img.png())?;
     println!("wrote {} ({}x{} px)", out.display(), img.width, img.height);
     Ok(0)

@@ -154,12 +154,13 @@ pub fn scaffold(urdf_path: &Path) -> Result<Scaffold> {
         .iter()
         .map(|j| j.limit.map_or(0.0, |l| 0.0f32.clamp(l.lower, l.upper)))
         .collect();
+    // Mimic followers follow their leaders: the tree's own expansion of the actuated values.
     let expand = |q: &mut Vec<f32>| {
-        for (i, j) in tree.joints.iter().enumerate() {
-            if let Some(m) = j.mimic {
-                q[i] = m.multiplier * q[m.leader.0] + m.offset;
-            }
-        }
+        let actuated: Vec<(crate::model::JointId, f32)> = (0..q.len())
+            .filter(|&i| tree.joints[i].is_actuated())
+            .map(|i| (crate::model::JointId(i), q[i]))
+            .collect();
+        *q = tree.expand(&actuated);
     };
     expand(&mut q0);
     let fk = |q: &[f32]| -> Vec<Pose> {

@@ -73,12 +73,13 @@ pub fn resolve(filename: &str, urdf_dir: &Path) -> Result<PathBuf, String> {
     if let Some(rest) = filename.strip_prefix("package://") {
         let (name, sub) = rest.split_once('/').unwrap_or((rest, ""));
         for root in package_roots(urdf_dir) {
-            for c in [root.join(name).join(sub), root.join(sub)] {
-                let is_pkg_dir =
-                    c.starts_with(root.join(name)) || root.file_name().is_some_and(|n| n == name);
-                if is_pkg_dir && c.is_file() {
-                    return Ok(c);
-                }
+            // ROOT/NAME/SUB, or ROOT/SUB when ROOT is the package NAME itself.
+            let mut cands = vec![root.join(name).join(sub)];
+            if root.file_name().is_some_and(|n| n == name) {
+                cands.push(root.join(sub));
+            }
+            if let Some(c) = cands.into_iter().find(|c| c.is_file()) {
+                return Ok(c);
             }
             tried.push(root.join(name).join(sub).display().to_string());
         }

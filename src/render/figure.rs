@@ -40,35 +40,42 @@ fn rgb(c: [f32; 3]) -> [u8; 3] {
     c.map(|v| (v * 255.0).round() as u8)
 }
 
-/// Draws the figure for the sweep in `dir` (hands in name order, grasps by number).
-pub fn figure(dir: &Path) -> Result<RgbImage> {
-    let logs = perfect_data_logs(dir)?;
-    if logs.is_empty() {
-        return Err(Error::Usage(format!(
-            "{}: no perfect-data trial logs (condition 'none') in logs/; run the sweep with logs",
-            dir.display()
-        )));
-    }
-    figure_of(&logs)
+/// Draws the figure of these trial logs (hands in name order, grasps by number); none is an
+/// error saying the sweep needs logs.
+pub fn figure_of(logs: &[(PathBuf, TrialSpec)]) -> Result<RgbImage> {
+    let trials: Vec<(String, LoggedTrial)> = logs
+        .par_iter()
+        .map(|(f, plan)| {
+            let t = LoggedTrial::from_log(&crate::log::read::read_log(f)?)?;
+            Ok((plan.hand.clone(), t))
+        })
+        .collect::<Result<_>>()?;
+    let refs: Vec<(&str, &LoggedTrial)> = trials.iter().map(|(h, t)| (h.as_str(), t)).collect();
+    figure_of_trials(&refs)
 }
 
-/// Draws the figure of these trial logs (hands in name order, grasps by number).
-pub fn figure_of(logs: &[(PathBuf, TrialSpec)]) -> Result<RgbImage> {
+/// Draws the figure of trials already read, each with its hand's name.
+pub fn figure_of_trials(trials: &[(&str, &LoggedTrial)]) -> Result<RgbImage> {
+    if trials.is_empty() {
+        return Err(Error::Usage(
+            "no perfect-data trial logs (condition 'none') in logs/; run the sweep with logs"
+                .into(),
+        ));
+    }
     // (hand, grasp, execution, comparison) per trial, drawn in parallel, placed in order.
-    let cells: Vec<(String, GraspType, RgbImage, RgbImage)> = logs
+    let cells: Vec<(String, GraspType, RgbImage, RgbImage)> = trials
         .par_iter()
-        .map(|(f, plan)| -> Result<_> {
-            let log = crate::log::read::read_log(f)?;
-            let t = LoggedTrial::from_log(&log)?;
+        .map(|(hand, t)| -> Result<_> {
+            let bad = |why: &str| Error::Sim(format!("figure: trial {}: {why}", t.id));
             let grasp = t
                 .grasp()
-                .ok_or_else(|| Error::parse(f, "the scene names no grasp type"))?;
+                .ok_or_else(|| bad("the scene names no grasp type"))?;
             let closed = t
                 .key_frame("closed")
-                .ok_or_else(|| Error::parse(f, "no end of closing in the log"))?;
+                .ok_or_else(|| bad("no end of closing in the log"))?;
             let cam = t.camera_for(std::slice::from_ref(&closed), CELL.0, CELL.1);
             Ok((
-                plan.hand.clone(),
+                hand.to_string(),
                 grasp,
                 t.draw(&closed, &cam),
                 t.comparison(CELL.0, CELL.1),

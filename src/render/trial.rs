@@ -112,39 +112,31 @@ fn arr3(v: &Value) -> Option<Vec3> {
     ))
 }
 
+/// A `{position, normal}` object (a VF or a contact) as plain data.
+fn oriented(f: &Value) -> Option<Oriented> {
+    Some(Oriented {
+        p: arr3(f.get("position")?)?,
+        n: arr3(f.get("normal")?)?.normalize_or_zero(),
+    })
+}
+
+/// The VFs of a `/vf` decomposition.
 fn vfs(v: &Value) -> Vec<Oriented> {
     v.get("vfs")
         .and_then(Value::as_array)
-        .map(|a| {
-            a.iter()
-                .filter_map(|f| {
-                    Some(Oriented {
-                        p: arr3(f.get("position")?)?,
-                        n: arr3(f.get("normal")?)?.normalize_or_zero(),
-                    })
-                })
-                .collect()
-        })
+        .map(|a| a.iter().filter_map(oriented).collect())
         .unwrap_or_default()
 }
 
+/// Every contact of a contact set, all fingers.
 fn contact_points(v: &Value) -> Vec<Oriented> {
     v.get("fingers")
         .and_then(Value::as_array)
         .map(|fs| {
             fs.iter()
-                .flat_map(|f| {
-                    f.get("contacts")
-                        .and_then(Value::as_array)
-                        .cloned()
-                        .unwrap_or_default()
-                })
-                .filter_map(|c| {
-                    Some(Oriented {
-                        p: arr3(c.get("position")?)?,
-                        n: arr3(c.get("normal")?)?.normalize_or_zero(),
-                    })
-                })
+                .filter_map(|f| f.get("contacts").and_then(Value::as_array))
+                .flatten()
+                .filter_map(oriented)
                 .collect()
         })
         .unwrap_or_default()

@@ -53,41 +53,57 @@ pub struct TrialPictures {
     pub log: String,
 }
 
-/// Draws the key-frame strips of every trial that has a log in `out/logs/` (in parallel; each
-/// picture depends only on its log). A log that cannot be drawn is reported on stderr and shown
-/// as missing, never an error of the sweep (its results are already written).
-pub fn trial_pictures(out: &Path, records: &[TrialRecord]) -> Vec<Option<TrialPictures>> {
+/// Reads the log of every trial that has one in `out/logs/` (in parallel). A log that cannot be
+/// read is reported on stderr and left out, never an error of the sweep (its results are
+/// already written). `None` = no usable log.
+pub fn logged_trials(out: &Path, records: &[TrialRecord]) -> Vec<Option<LoggedTrial>> {
     records
         .par_iter()
         .map(|r| {
-            let rel = format!("logs/{}.mcap", TrialRecord::file_stem(&r.plan.id));
-            let path = out.join(&rel);
+            let path = out.join(log_of(r));
             if !path.is_file() {
                 return None;
             }
-            let draw = || -> crate::Result<TrialPictures> {
-                let t = LoggedTrial::from_log(&crate::log::read::read_log(&path)?)?;
-                let frames = t.key_frames();
-                let (w, h) = STRIP_FRAME;
-                Ok(TrialPictures {
-                    strip: crate::render::strip_with_comparison(&t, &frames, w, h),
-                    frames: frames.into_iter().map(|k| k.name).collect(),
-                    events: t.events().to_vec(),
-                    contacts: t
-                        .contacts()
-                        .iter()
-                        .map(|c| (c.finger.clone(), c.link.clone(), c.force_n))
-                        .collect(),
-                    log: rel.clone(),
-                })
-            };
-            match draw() {
-                Ok(p) => Some(p),
+            match crate::log::read::read_log(&path).and_then(|l| LoggedTrial::from_log(&l)) {
+                Ok(t) => Some(t),
                 Err(e) => {
                     eprintln!("warning: report.html: no pictures of {}: {e}", r.plan.id);
                     None
                 }
             }
+        })
+        .collect()
+}
+
+/// A record's log, relative to the sweep folder.
+pub fn log_of(r: &TrialRecord) -> String {
+    format!("logs/{}.mcap", TrialRecord::file_stem(&r.plan.id))
+}
+
+/// Draws the key-frame strip of every trial read by [`logged_trials`] (in parallel; each
+/// picture depends only on its log).
+pub fn trial_pictures(
+    trials: &[Option<LoggedTrial>],
+    records: &[TrialRecord],
+) -> Vec<Option<TrialPictures>> {
+    trials
+        .par_iter()
+        .zip(records)
+        .map(|(t, r)| {
+            let t = t.as_ref()?;
+            let frames = t.key_frames();
+            let (w, h) = STRIP_FRAME;
+            Some(TrialPictures {
+                strip: crate::render::strip_with_comparison(t, &frames, w, h),
+                frames: frames.into_iter().map(|k| k.name).collect(),
+                events: t.events().to_vec(),
+                contacts: t
+                    .contacts()
+                    .iter()
+                    .map(|c| (c.finger.clone(), c.link.clone(), c.force_n))
+                    .collect(),
+                log: log_of(r),
+            })
         })
         .collect()
 }

@@ -22,22 +22,30 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     )?;
     let svg = super::report::errors_svg(&rows)?;
     write_atomic(&out.join("errors.svg"), svg.as_bytes())?;
-    // Pictures come from the logs; a log that cannot be drawn costs its picture, not the report.
-    let perfect: Vec<(std::path::PathBuf, crate::execute::TrialSpec)> = records
+    // Pictures come from the logs, each read once; a log that cannot be drawn costs its
+    // picture, not the report.
+    let trials = super::html::logged_trials(out, records);
+    let perfect: Vec<(&TrialRecord, Option<&crate::render::LoggedTrial>)> = records
         .iter()
-        .filter(|r| r.plan.condition == "none" && r.plan.repeat == 0)
-        .map(|r| {
-            let f = out
-                .join("logs")
-                .join(format!("{}.mcap", TrialRecord::file_stem(&r.plan.id)));
-            (f, r.plan.clone())
-        })
-        .filter(|(f, _)| f.is_file())
+        .zip(&trials)
+        .filter(|(r, _)| r.plan.condition == "none" && r.plan.repeat == 0)
+        .filter(|(r, _)| out.join(super::html::log_of(r)).is_file())
+        .map(|(r, t)| (r, t.as_ref()))
         .collect();
     let figure = if perfect.is_empty() {
         None
+    } else if let Some((r, _)) = perfect.iter().find(|(_, t)| t.is_none()) {
+        eprintln!(
+            "warning: no fig2.png: the log of {} cannot be read",
+            r.plan.id
+        );
+        None
     } else {
-        match crate::render::figure::figure_of(&perfect) {
+        let cells: Vec<(&str, &crate::render::LoggedTrial)> = perfect
+            .iter()
+            .filter_map(|(r, t)| Some((r.plan.hand.as_str(), (*t)?)))
+            .collect();
+        match crate::render::figure::figure_of_trials(&cells) {
             Ok(img) => {
                 let png = img.png();
                 write_atomic(&out.join("fig2.png"), &png)?;
@@ -51,7 +59,7 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     };
     let md = super::report::report_md(spec, &rows, records, figure.is_some());
     write_atomic(&out.join("report.md"), md.as_bytes())?;
-    let pictures = super::html::trial_pictures(out, records);
+    let pictures = super::html::trial_pictures(&trials, records);
     let html = super::html::report_html(
         spec,
         &rows,
