@@ -11,6 +11,7 @@ pub mod grasp;
 pub mod log;
 pub mod math;
 pub mod model;
+pub mod quality;
 pub mod render;
 pub mod replay;
 pub mod sim;

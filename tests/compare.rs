@@ -47,6 +47,38 @@ fn compare_ranks_the_hands_by_their_scored_vf_errors() {
             .collect();
         let want: Vec<String> = want.into_iter().map(|w| w.2).collect();
         assert_eq!(got, want, "grasp {grasp}");
+        // Each row's ε is its trial's (one trial per group here), "none touched" for a miss;
+        // the best-quality table names the hand with the largest ε.
+        let mut best: Option<(f64, String)> = None;
+        for r in records.iter().filter(|r| r.grasp == grasp) {
+            let line = section
+                .lines()
+                .find(|l| {
+                    l.starts_with(&format!("| {grasp} "))
+                        && l.split('|').nth(3).unwrap().trim() == r.plan.hand
+                })
+                .unwrap();
+            let eps_cell = line.split('|').nth(10).unwrap().trim().to_string();
+            if r.outcome == graspmap::trial::Outcome::Missed {
+                assert!(eps_cell.contains("none touched"), "{line}");
+            } else {
+                let e = r.epsilon.expect("a touched trial has a quality score");
+                assert_eq!(eps_cell, format!("{e:.3} (1)"), "{line}");
+                if e > 0.0 && best.as_ref().is_none_or(|b| e > b.0) {
+                    best = Some((e, r.plan.hand.clone()));
+                }
+            }
+        }
+        let table =
+            &md[md.find("## Best grasp quality").unwrap()..md.find("## Condition").unwrap()];
+        let row = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {grasp} ")))
+            .unwrap();
+        match best {
+            Some((e, h)) => assert!(row.contains(&format!("{h} (ε {e:.3}, n = 1)")), "{row}"),
+            None => assert!(row.contains("none in force closure"), "{row}"),
+        }
     }
     // No records: a clear error.
     let empty = d.join("empty");

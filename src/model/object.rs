@@ -57,6 +57,40 @@ pub struct ObjectModel {
 }
 
 impl ObjectModel {
+    /// The largest distance from `c` (object frame) to any point of the object's shapes:
+    /// the torque scale ρ of the grasp quality scores (exact for boxes, spheres, cylinders and
+    /// mesh hulls).
+    pub fn radius_about(&self, c: Vec3) -> f32 {
+        let mut r = 0.0f32;
+        for s in &self.shapes {
+            let local = s.origin.inverse() * c;
+            let d = match &s.geometry {
+                Geometry::Box { size } => {
+                    let h = *size / 2.0;
+                    Vec3::new(
+                        local.x.abs() + h.x,
+                        local.y.abs() + h.y,
+                        local.z.abs() + h.z,
+                    )
+                    .length()
+                }
+                Geometry::Sphere { radius } => local.length() + radius,
+                Geometry::Cylinder { radius, length } => {
+                    let radial = (local.x * local.x + local.y * local.y).sqrt();
+                    let axial = local.z.abs() + length / 2.0;
+                    (axial * axial + (radial + radius) * (radial + radius)).sqrt()
+                }
+                Geometry::Mesh { mesh } => mesh
+                    .points
+                    .iter()
+                    .map(|p| (*p - local).length())
+                    .fold(0.0, f32::max),
+            };
+            r = r.max(d);
+        }
+        r
+    }
+
     /// Loads `path` and its sidecar, if any.
     pub fn load(path: &Path) -> Result<ObjectModel> {
         let tree = urdf::load(path)?;

@@ -1,7 +1,8 @@
 //! `graspmap compare DIR`: which hand imitates which grasp best, from a finished sweep's trial
 //! records (`DIR/trials/*.json`): per condition class and grasp, the hands ranked by VF position
 //! error, then orientation error (scored trials only; a hand with none scored ranks last and
-//! says so), with scored/trials, misses, hold rate and unmatched human VFs beside every mean.
+//! says so), with scored/trials, misses, hold rate, unmatched human VFs and the grasp quality
+//! scores (Ferrari–Canny ε, GWS volume: [`crate::quality`]) beside every mean.
 //! Writes `compare.md` and `compare.svg` (the Fig. 3 layout with one bar per hand).
 
 use super::report::{summarize, SummaryRow};
@@ -57,7 +58,7 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# Hand comparison\n\n{} trials of {} hands ({}). Per condition and grasp the hands are ranked by mean VF position error, then orientation error, over their **scored** trials (n = scored/trials); a hand with no scored trial ranks last. Hold = share of the trials whose object followed the lift. Quality measures of the final grasp (Ferrari–Canny ε, grasp-wrench-space volume) are not computed yet.\n",
+        "# Hand comparison\n\n{} trials of {} hands ({}). Per condition and grasp the hands are ranked by mean VF position error, then orientation error, over their **scored** trials (n = scored/trials); a hand with no scored trial ranks last. Hold = share of the trials whose object followed the lift. Quality of the final grasp (the scores GraspIt! and Simox report; `graspmap::quality`): Ferrari–Canny ε (the largest origin-centred ball in the grasp wrench space of the contacts, unit normal forces, μ as simulated, 8-edge cones, torques over the object's largest radius; 0 without force closure) and the GWS volume, means over the trials that touched the object (n = touched; FC = share in force closure).\n",
         records.len(),
         hands.len(),
         hands.join(", ")
@@ -107,10 +108,37 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
         let _ = writeln!(s);
     }
     let _ = writeln!(s);
+    let _ = writeln!(s, "## Best grasp quality per grasp (mean ε)\n");
+    let _ = write!(s, "| grasp |");
+    for c in &classes {
+        let _ = write!(s, " `{c}` |");
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---|".repeat(classes.len()));
+    for (g, label) in &grasps {
+        let _ = write!(s, "| {g} {label} |");
+        for c in &classes {
+            let best = rows
+                .iter()
+                .filter(|r| r.grasp == *g && r.condition == *c)
+                .filter_map(|r| r.epsilon.mean.map(|e| (e, r)))
+                .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.hand.cmp(&a.1.hand)));
+            match best {
+                Some((e, r)) if e > 0.0 => {
+                    let _ = write!(s, " {} (ε {e:.3}, n = {}) |", r.hand, r.epsilon.n);
+                }
+                _ => {
+                    let _ = write!(s, " none in force closure |");
+                }
+            }
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
     for c in &classes {
         let _ = writeln!(s, "## Condition `{c}`\n");
-        let _ = writeln!(s, "| grasp | rank | hand | scored/trials | missed | position error (mm) | orientation error (deg) | hold | unmatched human VFs |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "| grasp | rank | hand | scored/trials | missed | position error (mm) | orientation error (deg) | hold | unmatched human VFs | ε (n touched) | FC | GWS volume |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
         for (g, label) in &grasps {
             let mut rs: Vec<&SummaryRow> = rows
                 .iter()
@@ -122,9 +150,15 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
                     x.map_or("– (none scored)".to_string(), |v| format!("{v:.1}"))
                 };
                 let un: usize = r.unmatched_human.values().sum();
+                let quality = match (r.epsilon.mean, r.gws_volume.mean, r.force_closure_rate) {
+                    (Some(e), Some(v), Some(fc)) => {
+                        format!("{e:.3} ({}) | {:.0} % | {v:.3}", r.epsilon.n, fc * 100.0)
+                    }
+                    _ => "– (none touched) | – | –".to_string(),
+                };
                 let _ = writeln!(
                     s,
-                    "| {g} {label} | {} | {} | {}/{} | {} | {} | {} | {} | {un} |",
+                    "| {g} {label} | {} | {} | {}/{} | {} | {} | {} | {} | {un} | {quality} |",
                     i + 1,
                     r.hand,
                     r.scored,

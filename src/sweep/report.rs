@@ -5,7 +5,7 @@
 
 use super::spec::SweepSpec;
 use crate::error::{Error, Result};
-use crate::trial::TrialRecord;
+use crate::trial::{Outcome, TrialRecord};
 use crate::GraspType;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -87,6 +87,13 @@ pub struct SummaryRow {
     pub bound_hit: usize,
     /// Fraction of hold tests passed.
     pub hold_rate: Option<f64>,
+    /// Ferrari–Canny ε of the final grasp, over the trials that touched the object (n says
+    /// how many; a grasp without force closure enters as 0).
+    pub epsilon: Stat,
+    /// Share of those trials in force closure (ε > 0).
+    pub force_closure_rate: Option<f64>,
+    /// Grasp-wrench-space volume, over the same trials.
+    pub gws_volume: Stat,
 }
 
 /// Trials by outcome (`held`, `dropped`, …).
@@ -134,6 +141,10 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 }
             }
             let holds: Vec<bool> = ok.iter().filter_map(|r| r.held).collect();
+            let touched: Vec<&&&TrialRecord> =
+                ok.iter().filter(|r| r.outcome != Outcome::Missed).collect();
+            let eps: Vec<f64> = touched.iter().filter_map(|r| r.epsilon).collect();
+            let vol: Vec<f64> = touched.iter().filter_map(|r| r.gws_volume).collect();
             let outcomes = count_outcomes(rs.iter().copied());
             let n = ok.len().max(1) as f64;
             SummaryRow {
@@ -165,6 +176,13 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                             / 1e6,
                     )
                 },
+                force_closure_rate: (!eps.is_empty()).then(|| {
+                    (eps.iter().filter(|e| **e > 0.0).count() as f64 / eps.len() as f64 * 1e6)
+                        .round()
+                        / 1e6
+                }),
+                epsilon: stat(&eps),
+                gws_volume: stat(&vol),
             }
         })
         .collect()
@@ -183,7 +201,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume");
     for g in &grid {
         s.push(',');
         s.push_str(g);
@@ -247,6 +265,12 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             r.peak_wrist_force_n,
             r.peak_wrist_torque_nm,
             r.start_penetration_m * 1e3
+        );
+        let _ = write!(
+            s,
+            ",{},{}",
+            opt(r.epsilon, 5),
+            r.gws_volume.map(|v| format!("{v:.4e}")).unwrap_or_default()
         );
         for g in &grid {
             let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();

@@ -96,6 +96,8 @@ pub struct TrialOutcome {
     pub human_vf: Option<VfDecomposition>,
     /// Robot vs human VFs.
     pub comparison: Option<VfComparison>,
+    /// Ferrari–Canny ε and GWS volume of the robot's final contacts (`None` without a trial).
+    pub quality: Option<crate::quality::GraspQuality>,
     /// How it ended.
     pub status: Status,
     /// Steps and wall time per phase of the robot trial (`graspmap bench`; not a result).
@@ -140,6 +142,7 @@ pub fn run_against(
         robot_vf: None,
         human_vf: None,
         comparison: None,
+        quality: None,
         status: Status::Ok,
         clock: None,
     };
@@ -174,6 +177,7 @@ pub fn run_against(
             return Ok(o);
         }
     };
+    o.quality = Some(quality_of(&t.contact_set, scene, &params.sim));
     let vfs = (crate::vf::decompose(&t.contact_set), r.vf.as_ref());
     let blow_up = t.flags.blow_up;
     o.trial = Some(t);
@@ -194,6 +198,24 @@ pub fn run_against(
         (_, Err(e)) => fail(&mut o, Stage::Vf, format!("VF evaluation: {e}")),
     }
     Ok(o)
+}
+
+/// The quality scores of a contact set (object frame) on `scene`'s object: torques about its
+/// centre of mass, scaled by its largest radius about it; μ as the simulation combines the hand's
+/// and the object's coefficients (Rapier's default rule, the average).
+pub fn quality_of(
+    set: &crate::vf::ContactSet,
+    scene: &crate::model::Scene,
+    sim: &crate::sim::SimParams,
+) -> crate::quality::GraspQuality {
+    let obj = &scene.object;
+    let com = obj.com;
+    let rho = obj.radius_about(com) as f64;
+    let q = crate::quality::QualitySettings {
+        mu: 0.5 * (sim.hand_friction as f64 + obj.props.friction as f64),
+        ..Default::default()
+    };
+    crate::quality::grasp_quality(set, [com.x as f64, com.y as f64, com.z as f64], rho, q)
 }
 
 /// How deep the hand starts inside the object or a fixture at the start pose of `spec`, m
@@ -218,6 +240,19 @@ impl TrialOutcome {
             };
         };
         let mut s = crate::execute::trial::describe(t);
+        if let Some(q) = &self.quality {
+            s.push_str(&format!(
+                "  grasp quality: Ferrari-Canny epsilon {:.4}{}, GWS volume {:.4e} ({} contacts)\n",
+                q.epsilon,
+                if q.force_closure {
+                    " (force closure)"
+                } else {
+                    " (no force closure)"
+                },
+                q.volume,
+                q.contacts
+            ));
+        }
         match (&self.robot_vf, &self.human_vf, &self.comparison) {
             (Some(a), Some(b), Some(c)) => {
                 s.push_str(&format!("  robot VFs: {a}  human VFs: {b}  {c}"));

@@ -79,6 +79,13 @@ pub struct TrialRecord {
     pub peak_wrist_torque_nm: f32,
     /// How deep the hand started inside the object or a fixture, m (a start pose must be clear).
     pub start_penetration_m: f32,
+    /// Ferrari–Canny ε of the final contacts (0 without force closure; `None` without a
+    /// trial). See [`crate::quality`].
+    #[serde(default)]
+    pub epsilon: Option<f64>,
+    /// Grasp-wrench-space volume of the final contacts.
+    #[serde(default)]
+    pub gws_volume: Option<f64>,
 }
 
 /// What a trial came to, as the report counts it.
@@ -212,6 +219,8 @@ impl TrialRecord {
                     peak_wrist_force_n: phys.peak_wrist_force_n,
                     peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
                     start_penetration_m: phys.start_penetration_m,
+                    epsilon: o.quality.map(|q| q.epsilon),
+                    gws_volume: o.quality.map(|q| q.volume),
                     ..TrialRecord::empty(o, hash)
                 }
             }
@@ -263,6 +272,8 @@ impl TrialRecord {
             peak_wrist_force_n: 0.0,
             peak_wrist_torque_nm: 0.0,
             start_penetration_m: 0.0,
+            epsilon: None,
+            gws_volume: None,
         }
     }
 
