@@ -4,11 +4,11 @@ use super::util::*;
 #[test]
 fn compare_ranks_the_hands_by_their_scored_vf_errors() {
     let d = setup("compare");
-    let text = r#"{"version": 1, "name": "cmp", "hands": ["barrett", "karlsruhe", "franka"], "scenes": ["small_diameter", "power_sphere"], "rho_m": [], "seed": 1}"#;
+    let text = r#"{"version": 1, "name": "cmp", "hands": ["barrett", "karlsruhe", "franka", "allegro"], "scenes": ["small_diameter", "power_sphere"], "rho_m": [], "seed": 1}"#;
     let out = d.join("out");
     run_small_sweep(text, &out, false);
     let records = graspmap::sweep::compare::read_records(&out).unwrap();
-    assert_eq!(records.len(), 6);
+    assert_eq!(records.len(), 8, "four hands × two scenes");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_graspmap"))
         .args(["compare", out.to_str().unwrap()])
         .output()
@@ -21,7 +21,7 @@ fn compare_ranks_the_hands_by_their_scored_vf_errors() {
     );
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
     let svg = std::fs::read_to_string(out.join("compare.svg")).unwrap();
-    for h in ["barrett", "karlsruhe", "franka"] {
+    for h in ["barrett", "karlsruhe", "franka", "allegro"] {
         assert!(svg.contains(h), "{h} in the figure's legend");
     }
     // Per grasp, the table's rank order is the order of the records' position errors (scored

@@ -346,3 +346,85 @@ fn the_shipped_franka_gripper_loads_its_stl_meshes_and_grips_with_both_jaws() {
     assert_eq!(code, 0, "{text}{err}");
     assert!(text.contains("-> held"), "{text}");
 }
+
+/// The third dexterous hand: an OBJ palm found through its folder's `packages/` by
+/// `package://`, 16 joints, and a mapped Large Diameter trial that wraps and holds the can
+/// with palm, thumb and fingers — with a contact on the mesh link itself.
+#[test]
+fn the_shipped_allegro_loads_its_obj_palm_by_package_path_and_holds_the_can() {
+    let h = load_hand("allegro");
+    let meshes = h.tree.meshes();
+    assert_eq!(meshes.len(), 1, "the palm mesh");
+    assert!(
+        meshes[0]
+            .file
+            .ends_with("packages/allegro_hand_description/meshes/palm.obj"),
+        "{:?}",
+        meshes[0].file
+    );
+    assert_eq!(h.fingers.len(), 5, "palm + thumb + three fingers");
+    assert_eq!(h.tree.joints.iter().filter(|j| j.is_actuated()).count(), 16);
+    let (code, text, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/large_diameter.json",
+        "--hand",
+        "allegro",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    assert!(text.contains("-> held"), "{text}");
+    for f in ["palm", "thumb", "middle", "ring"] {
+        assert!(
+            text.lines()
+                .any(|l| l.trim_start().starts_with(f) && l.contains("contacts,")),
+            "{f} touches the can:\n{text}"
+        );
+    }
+    assert!(
+        text.lines().any(|l| l.contains("palm_base    p [")),
+        "a contact on the OBJ palm itself:\n{text}"
+    );
+    assert!(text.contains("(force closure)"), "{text}");
+}
+
+/// `hand init` on the Allegro (fingers lying along the palm, a base joint that turns each
+/// finger about its own axis, a thumb folded beside the palm): the palm normal comes from where
+/// the fingers flex, the base joints are not in the closing synergy, the flexion joints close
+/// to their upper limits.
+#[test]
+fn the_allegro_scaffold_finds_the_palm_normal_from_the_flexion_and_leaves_the_base_turns_open() {
+    let s = scaffold(&hand_dir("allegro").join("allegro.urdf")).unwrap();
+    let fingers: BTreeSet<&str> = s.fingers.iter().map(|f| f.as_str()).collect();
+    for f in ["palm", "th_base", "ff_base", "mf_base", "rf_base"] {
+        assert!(fingers.contains(f), "{f} in {fingers:?}");
+    }
+    for j in ["ffj0", "mfj0", "rfj0"] {
+        assert!(
+            s.abduction.iter().any(|a| a == j),
+            "{j} in {:?}",
+            s.abduction
+        );
+    }
+    for j in ["ffj1", "ffj2", "ffj3", "mfj1", "rfj3"] {
+        let (_, t) = s.closing.iter().find(|(n, _)| n == j).unwrap();
+        assert!(*t > 1.5, "{j} closes to its upper limit: {t}");
+    }
+    let d = setup("init_allegro");
+    let out = d.join("a");
+    let (code, text, err) = graspmap(&[
+        "hand",
+        "init",
+        "hands/allegro/allegro.urdf",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    // The copy finds the palm mesh of the source folder's package (made absolute).
+    let h = HandModel::load(&out).unwrap();
+    let shipped = load_hand("allegro");
+    let cos = (shipped.base_t_palm().rotation * Vec3::Z).dot(h.base_t_palm().rotation * Vec3::Z);
+    assert!(
+        cos > 0.99,
+        "palm normal within 8° of the shipped one: cos {cos}"
+    );
+}

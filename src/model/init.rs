@@ -10,9 +10,14 @@
 //! * fingers: one per subtree of the palm link that holds a movable joint; links on no finger
 //!   (and fixed subtrees of the palm) form the `palm`; a finger's tip is the point of its
 //!   collision shapes farthest from its first joint;
-//! * palm normal: the normal of the plane through the finger bases, on the fingertips' side; with
-//!   two fingers or collinear bases, the mean finger direction (base → tip);
-//! * a revolute joint whose axis is within 45° of the palm normal is abduction, any other
+//! * palm normal: when the fingers point out of the palm (within 45° of the plane's normal,
+//!   Barrett-like), the normal of the plane through the finger bases, on the fingertips' side;
+//!   when they lie along it (anthropomorphic), the direction the finger joints flex the tips to
+//!   over their larger range (Σ sign · axis × finger direction over the joints within 45° of the
+//!   overall sum, so a thumb folded beside the palm does not tilt it); with two fingers or collinear
+//!   bases, the mean finger direction (base → tip);
+//! * a revolute joint whose axis is within 45° of the palm normal, or of its finger's direction
+//!   (a twist that turns the flexion plane), is abduction, any other
 //!   movable joint closes the hand, towards the limit whose motion takes its fingertip to the
 //!   palm-normal side and in towards the grasp axis (the palm normal through the finger bases'
 //!   centroid): the sign of (δ·n − δ·r̂), δ the tip's motion, r̂ its outward direction from the axis;
@@ -25,6 +30,7 @@ use crate::grasp::GraspType;
 use crate::math::{Pose, Quat, Vec3};
 use crate::model::urdf::{JointKind, KinematicTree, LinkId};
 use serde_json::{json, Value};
+use std::f32::consts::FRAC_1_SQRT_2;
 use std::path::Path;
 
 /// What `hand init` writes.
@@ -32,8 +38,9 @@ use std::path::Path;
 pub struct Scaffold {
     /// File name of the URDF in the hand folder.
     pub urdf_file: String,
-    /// The user's URDF with the palm frame and palm pad links added (relative mesh paths made
-    /// absolute, so the copy finds them).
+    /// The user's URDF with the palm frame and palm pad links added (relative mesh paths, and
+    /// `package://` paths found in the source folder's own `packages/`, made absolute, so the
+    /// copy finds them).
     pub urdf: String,
     /// `hand.json`.
     pub hand_json: Value,
@@ -258,13 +265,56 @@ pub fn scaffold(urdf_path: &Path) -> Result<Scaffold> {
         }
         (best.0 > 0.05).then(|| best.1.normalize())
     };
-    let n = match plane_normal {
-        Some(pn) => {
+    // Flexion direction: for every revolute finger joint that is not a twist about its finger
+    // (axis a, finger direction d), the way its larger range moves the tip, sign · a × d.
+    let flexion_normal = {
+        let mut votes = Vec::new();
+        for (f, d) in fs.iter().zip(&dirs) {
+            for j in tree.joints.iter() {
+                if !j.is_actuated() || j.kind != JointKind::Revolute || !f.links.contains(&j.child)
+                {
+                    continue;
+                }
+                let a = (p0[j.child.0].rotation * j.axis).normalize_or_zero();
+                if a.dot(*d).abs() > 0.5 {
+                    continue;
+                }
+                let lim = j.limit.expect("movable joints have limits");
+                let sign = if lim.upper.abs() >= lim.lower.abs() {
+                    1.0
+                } else {
+                    -1.0
+                };
+                votes.push(a.cross(*d).normalize_or_zero() * sign);
+            }
+        }
+        // The consensus of the joints that agree (within 45°) with the overall sum: a thumb
+        // folded beside the palm flexes across it and would tilt the normal.
+        let sum = votes.iter().fold(Vec3::ZERO, |s, v| s + *v);
+        let agree = votes
+            .iter()
+            .filter(|v| v.dot(sum.normalize_or_zero()) > FRAC_1_SQRT_2)
+            .fold(Vec3::ZERO, |s, v| s + *v);
+        (agree.length() > 0.5).then(|| agree.normalize())
+    };
+    let n = match (plane_normal, flexion_normal) {
+        // Fingers that stick out of the palm (Barrett-like): the plane through their bases.
+        (Some(pn), _) if pn.dot(mean_dir).abs() > FRAC_1_SQRT_2 => {
+            let pn = if pn.dot(mean_dir) < 0.0 { -pn } else { pn };
+            review.push(format!("palm normal {:?} (palm-link frame): the normal of the plane through the {} finger bases, on the fingertips' side (the fingers point out of the palm)", round3(pn), fs.len()));
+            pn
+        }
+        // Fingers that lie along the palm (anthropomorphic): where they flex to.
+        (_, Some(fl)) => {
+            review.push(format!("palm normal {:?} (palm-link frame): the direction the finger joints flex the fingertips to over their larger range (the fingers lie along the palm)", round3(fl)));
+            fl
+        }
+        (Some(pn), None) => {
             let pn = if pn.dot(mean_dir) < 0.0 { -pn } else { pn };
             review.push(format!("palm normal {:?} (palm-link frame): the normal of the plane through the {} finger bases, on the fingertips' side", round3(pn), fs.len()));
             pn
         }
-        None => {
+        (None, None) => {
             review.push(format!("palm normal {:?} (palm-link frame): the mean finger direction (fewer than three finger bases, or collinear ones)", round3(mean_dir)));
             mean_dir
         }
@@ -288,9 +338,14 @@ pub fn scaffold(urdf_path: &Path) -> Result<Scaffold> {
             }
             let lim = j.limit.expect("movable joints have limits");
             let axis_palm = (p0[j.child.0].rotation * j.axis).normalize_or_zero();
-            if j.kind == JointKind::Revolute
-                && axis_palm.dot(n).abs() > std::f32::consts::FRAC_1_SQRT_2
-            {
+            if j.kind == JointKind::Revolute && axis_palm.dot(n).abs() > FRAC_1_SQRT_2 {
+                abduction.push(j.name.clone());
+                continue;
+            }
+            // A rotation about the finger's own direction (the Allegro's base joints) moves the
+            // straight finger's tip nowhere: it turns the flexion plane, like an abduction.
+            let fdir = dirs[fs.iter().position(|g| std::ptr::eq(g, f)).expect("finger")];
+            if j.kind == JointKind::Revolute && axis_palm.dot(fdir).abs() > FRAC_1_SQRT_2 {
                 abduction.push(j.name.clone());
                 continue;
             }
@@ -394,7 +449,17 @@ pub fn scaffold(urdf_path: &Path) -> Result<Scaffold> {
         out_text.push_str(head);
         let end = tail.find('"').unwrap_or(tail.len());
         let f = &tail[..end];
-        if f.starts_with("package://") || f.starts_with('/') || f.starts_with("file:///") {
+        // A package found only in the source folder's own `packages/` would be lost with the
+        // copy: such a path is made absolute like a relative one (a package on
+        // `--package-path` / `ROS_PACKAGE_PATH` stays `package://`, portable).
+        let local_package = f.starts_with("package://")
+            && super::mesh::resolve(f, urdf_dir)
+                .is_ok_and(|p| p.starts_with(urdf_dir.join("packages")));
+        if local_package {
+            let p = super::mesh::resolve(f, urdf_dir).expect("checked");
+            let abs = std::fs::canonicalize(&p).unwrap_or(p);
+            out_text.push_str(&abs.display().to_string());
+        } else if f.starts_with("package://") || f.starts_with('/') || f.starts_with("file:///") {
             out_text.push_str(f);
         } else {
             let rel = f.strip_prefix("file://").unwrap_or(f);
