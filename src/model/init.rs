@@ -631,15 +631,29 @@ pub fn scaffold(urdf_path: &Path) -> Result<Scaffold> {
     Ok(Scaffold {
         urdf_file,
         urdf: out_text,
-        hand_json,
-        preshapes_json,
-        mapping_json,
+        hand_json: f32_digits(hand_json),
+        preshapes_json: f32_digits(preshapes_json),
+        mapping_json: f32_digits(mapping_json),
         review,
         fingers: order,
         palm_link: tree.links[palm.0].name.clone(),
         abduction,
         closing,
     })
+}
+
+/// Every number as the shortest decimal of its f32 value (the model's precision): the files a
+/// user reviews read 0.7, not 0.699999988079071.
+fn f32_digits(v: Value) -> Value {
+    match v {
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(0.0) as f32;
+            format!("{x}").parse::<f64>().map(|x| json!(x)).unwrap_or(Value::Number(n))
+        }
+        Value::Array(a) => Value::Array(a.into_iter().map(f32_digits).collect()),
+        Value::Object(o) => Value::Object(o.into_iter().map(|(k, v)| (k, f32_digits(v))).collect()),
+        other => other,
+    }
 }
 
 fn round3(v: Vec3) -> [f32; 3] {
