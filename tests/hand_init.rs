@@ -428,3 +428,43 @@ fn the_allegro_scaffold_finds_the_palm_normal_from_the_flexion_and_leaves_the_ba
         "palm normal within 8° of the shipped one: cos {cos}"
     );
 }
+
+/// Issue «Physically faithful grasps»: a stalled slider presses with its rated force (the
+/// multibody velocity motor alone gave 1.3 N of the Franka's 70 N, docs/rapier-notes.md
+/// §5.13), and the jaw's reflected drive mass (`armature`) keeps it on the surface.
+#[test]
+fn a_stalled_franka_jaw_squeezes_with_its_rated_force_and_stays_on_the_surface() {
+    let (code, text, err) = graspmap(&[
+        "close",
+        "--hand",
+        "franka",
+        "--preshape",
+        "open",
+        "--object",
+        "objects/large_cylinder.urdf",
+    ]);
+    assert_eq!(code, 0, "{text}{err}");
+    let mut per_jaw = std::collections::BTreeMap::<String, f32>::new();
+    for l in text.lines().filter(|l| l.contains("_finger ") && l.contains("p [")) {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        let f: f32 = w[w.len() - 2].parse().unwrap();
+        *per_jaw.entry(w[1].to_string()).or_default() += f;
+        let y: f32 = l[l.find("p [").unwrap() + 3..]
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            y.abs() > 32.0,
+            "the jaw stays within 1 mm of the 33 mm surface: y = {y}\n{text}"
+        );
+    }
+    assert_eq!(per_jaw.len(), 2, "{text}");
+    for (jaw, f) in per_jaw {
+        assert!(
+            (50.0..=80.0).contains(&f),
+            "{jaw} presses {f} N (rated 70 N)\n{text}"
+        );
+    }
+}

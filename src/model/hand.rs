@@ -67,6 +67,14 @@ pub struct Gains {
     /// Velocity-tracking gain while closing, N·m·s/rad (default: 2).
     #[serde(default = "d_close_c")]
     pub close_damping: f32,
+    /// Reflected actuator inertia on the joint's DOF, kg·m² (revolute) or kg (prismatic)
+    /// (default: 0; MuJoCo's `armature`): a geared or spindle drive makes a light link heavy
+    /// along its own axis, which is what makes it stiff against an object.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub armature: f32,
+}
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 fn d_hold_k() -> f32 {
     20.0
@@ -83,6 +91,7 @@ impl Default for Gains {
             hold_stiffness: d_hold_k(),
             hold_damping: d_hold_c(),
             close_damping: d_close_c(),
+            armature: 0.0,
         }
     }
 }
@@ -452,6 +461,15 @@ impl HandModel {
         for (n, g) in &raw.joint_gains {
             let j = joint(n, &format!("joint_gains '{n}'"), &hand_json)?;
             gains[j.0] = *g;
+        }
+        for (j, g) in gains.iter().enumerate() {
+            if !(g.armature.is_finite() && (0.0..=1e3).contains(&g.armature)) {
+                return Err(Error::invalid(
+                    &hand_json,
+                    format!("joint_gains '{}'.armature", tree.joints[j].name),
+                    "must be a finite number in [0, 1000]",
+                ));
+            }
         }
         // Clutches.
         let mut clutches = Vec::new();

@@ -648,7 +648,10 @@ fn f32_digits(v: Value) -> Value {
     match v {
         Value::Number(n) if n.is_f64() => {
             let x = n.as_f64().unwrap_or(0.0) as f32;
-            format!("{x}").parse::<f64>().map(|x| json!(x)).unwrap_or(Value::Number(n))
+            format!("{x}")
+                .parse::<f64>()
+                .map(|x| json!(x))
+                .unwrap_or(Value::Number(n))
         }
         Value::Array(a) => Value::Array(a.into_iter().map(f32_digits).collect()),
         Value::Object(o) => Value::Object(o.into_iter().map(|(k, v)| (k, f32_digits(v))).collect()),

@@ -95,6 +95,35 @@ fn axis(hand: &HandModel, j: JointId) -> JointAxis {
     }
 }
 
+/// A stalled slider presses with its force limit: the velocity motor (whose multibody
+/// constraint reaches only a few percent of its limit at stall, docs/rapier-notes.md §5.13) is
+/// switched off and the force is applied along the axis, to the joint and to each joint that
+/// mimics it (scaled by the multiplier: each jaw of a parallel gripper presses with the rated
+/// grasping force).
+fn stall_slider(hand: &HandModel, w: &mut SimWorld, j: JointId, force: f32) {
+    let ax = axis(hand, j);
+    w.with_joint(j, |jd| {
+        jd.set_motor_velocity(ax, 0.0, 0.0);
+    });
+    let push = |w: &mut SimWorld, ji: usize, f: f32| {
+        let jt = &hand.tree.joints[ji];
+        w.slider_forces.push(crate::sim::world::SliderForce {
+            child: w.hand.link_body[jt.child.0],
+            parent: w.hand.link_body[jt.parent.0],
+            axis: (w.hand.body_t_link[jt.child.0].rotation * jt.axis).normalize(),
+            force: f,
+        });
+    };
+    push(w, j.0, force);
+    for (fi, fj) in hand.tree.joints.iter().enumerate() {
+        if let Some(m) = fj.mimic {
+            if m.leader == j && fj.kind == JointKind::Prismatic {
+                push(w, fi, force * m.multiplier);
+            }
+        }
+    }
+}
+
 /// Sets every actuated joint to hold the preshape's open value.
 pub fn hold_open(hand: &HandModel, w: &mut SimWorld, pre: &Preshape) {
     for &(j, v) in &pre.open {
@@ -202,6 +231,9 @@ pub fn close(
                 d.done = true;
                 d.stalled = true;
                 newly.push(di);
+                if hand.tree.joints[d.joint.0].kind == JointKind::Prismatic {
+                    stall_slider(hand, w, d.joint, d.dir * d.torque);
+                }
             }
         }
         // Clutches: a stalled leader breaks away; its follower continues alone.
@@ -248,6 +280,15 @@ pub fn close(
         if w.t - t0 >= params.close_timeout_s {
             timed_out = true;
             break;
+        }
+    }
+    // A slider pressing with its stall force (applied from the stall on) reaches its squeeze
+    // over a dwell: the grasp ends when it has.
+    if !w.slider_forces.is_empty() && !timed_out {
+        let until = w.t + params.stall_dwell_s;
+        while w.t < until {
+            w.step();
+            on_step(w);
         }
     }
     let joints = drives

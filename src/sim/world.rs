@@ -88,6 +88,26 @@ pub struct SimWorld {
     pub blown_up: bool,
     /// Steps and wall time per trial phase (`graspmap bench`; not part of any result).
     pub clock: super::PhaseClock,
+    /// Constant forces along slider axes (a stalled jaw motor at its force limit), applied
+    /// before every step.
+    pub slider_forces: Vec<SliderForce>,
+}
+
+/// A force a slider's motor applies between its two bodies along the joint axis: what a
+/// current-limited motor delivers at stall. Rapier's multibody motor constraint is not
+/// warm-started and sees a light jaw's small effective mass, so at the default 4 solver
+/// iterations a stalled velocity motor reaches a few percent of its force limit
+/// (docs/rapier-notes.md §5.13); this force is applied instead once a slider stalls.
+#[derive(Clone, Copy, Debug)]
+pub struct SliderForce {
+    /// The moving body (the jaw).
+    pub child: RigidBodyHandle,
+    /// The body it slides on.
+    pub parent: RigidBodyHandle,
+    /// Unit slide axis in the child body's frame.
+    pub axis: Vec3,
+    /// Signed force along `axis`, N.
+    pub force: f32,
 }
 
 pub use crate::model::urdf::shape_of;
@@ -263,6 +283,7 @@ impl SimWorld {
             t: 0.0,
             steps: 0,
             blown_up: false,
+            slider_forces: Vec::new(),
             clock: Default::default(),
         })
     }
@@ -270,6 +291,18 @@ impl SimWorld {
     /// One physics step (skipped once the state has blown up).
     pub fn step(&mut self) {
         if !self.blown_up {
+            for f in &self.slider_forces {
+                for b in [f.child, f.parent] {
+                    self.pw.bodies[b].reset_forces(false);
+                }
+            }
+            for f in &self.slider_forces {
+                let child = &self.pw.bodies[f.child];
+                let force = child.rotation() * f.axis * f.force;
+                let at = child.center_of_mass();
+                self.pw.bodies[f.child].add_force(force, true);
+                self.pw.bodies[f.parent].add_force_at_point(-force, at, true);
+            }
             self.pw.step();
             self.blown_up = self.has_non_finite() || self.multibody_non_finite();
         }
@@ -596,6 +629,11 @@ fn build_hand(
                 .set_motor_max_force(ax, lim.effort.max(1e-3));
         }
         let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
+        let armature = hand.gains[ji].armature;
+        if armature > 0.0 {
+            let dof = mb.link(id).expect("link exists").assembly_id();
+            mb.armature_mut()[dof] = armature;
+        }
         let link = mb.link_mut(id).expect("link exists");
         link.joint.apply_displacement(&[q_open[ji]]);
     }
