@@ -427,6 +427,26 @@ fn the_allegro_scaffold_finds_the_palm_normal_from_the_flexion_and_leaves_the_ba
         cos > 0.99,
         "palm normal within 8° of the shipped one: cos {cos}"
     );
+    // The unedited scaffold runs in a sweep beside a shipped hand, and compare ranks both
+    // (issue «Compare any hand»: no Rust edit between `hand init` and `compare`).
+    let sweep_out = d.join("sweep");
+    let spec = format!(
+        r#"{{"version": 1, "name": "scaffolded", "hands": ["allegro", {:?}], "scenes": ["large_diameter"], "rho_m": [], "seed": 1}}"#,
+        out.to_str().unwrap()
+    );
+    run_small_sweep(&spec, &sweep_out, false);
+    let records = graspmap::sweep::compare::read_records(&sweep_out).unwrap();
+    assert_eq!(records.len(), 2);
+    assert!(records.iter().all(|r| r.status.is_ok()), "{records:?}");
+    let (code, text, err) = graspmap(&["compare", sweep_out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{text}{err}");
+    let md = std::fs::read_to_string(sweep_out.join("compare.md")).unwrap();
+    let section = &md[md.find("## Condition `none`").unwrap()..];
+    let ranked = section
+        .lines()
+        .filter(|l| l.starts_with("| 1 Large Diameter"))
+        .count();
+    assert_eq!(ranked, 2, "both hands ranked:\n{section}");
 }
 
 /// Issue «Physically faithful grasps»: a stalled slider presses with its rated force (the
@@ -445,7 +465,10 @@ fn a_stalled_franka_jaw_squeezes_with_its_rated_force_and_stays_on_the_surface()
     ]);
     assert_eq!(code, 0, "{text}{err}");
     let mut per_jaw = std::collections::BTreeMap::<String, f32>::new();
-    for l in text.lines().filter(|l| l.contains("_finger ") && l.contains("p [")) {
+    for l in text
+        .lines()
+        .filter(|l| l.contains("_finger ") && l.contains("p ["))
+    {
         let w: Vec<&str> = l.split_whitespace().collect();
         let f: f32 = w[w.len() - 2].parse().unwrap();
         *per_jaw.entry(w[1].to_string()).or_default() += f;
