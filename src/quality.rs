@@ -398,12 +398,9 @@ impl<const D: usize> Hull<D> {
         self.facets
             .iter()
             .map(|f| {
-                let mut m = [[0.0; D]; D];
-                for (r, &v) in f.verts.iter().enumerate() {
-                    for k in 0..D {
-                        m[r][k] = self.points[v][k] - self.interior[k];
-                    }
-                }
+                let m: [[f64; D]; D] = std::array::from_fn(|r| {
+                    std::array::from_fn(|k| self.points[f.verts[r]][k] - self.interior[k])
+                });
                 det(m).abs()
             })
             .sum::<f64>()
@@ -457,7 +454,8 @@ fn orthonormal<const D: usize>(rows: &[[f64; D]]) -> Option<Vec<[f64; D]>> {
         let len0 = dot(r, r).sqrt();
         let mut u = residual(r, &out);
         let l = dot(&u, &u).sqrt();
-        if !(l > 1e-10 * len0.max(f64::MIN_POSITIVE)) || l == 0.0 {
+        // (NaN-safe: a non-finite length is dependent too.)
+        if l.is_nan() || l <= 1e-10 * len0.max(f64::MIN_POSITIVE) || l == 0.0 {
             return None;
         }
         for x in &mut u {
@@ -550,10 +548,11 @@ fn det<const D: usize>(mut m: [[f64; D]; D]) -> f64 {
             d = -d;
         }
         d *= m[c][c];
-        for r in c + 1..D {
-            let f = m[r][c] / m[c][c];
-            for k in c..D {
-                m[r][k] -= f * m[c][k];
+        let pivot = m[c];
+        for row in m.iter_mut().skip(c + 1) {
+            let f = row[c] / pivot[c];
+            for (x, p) in row.iter_mut().zip(pivot.iter()).skip(c) {
+                *x -= f * p;
             }
         }
     }
