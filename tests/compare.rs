@@ -63,7 +63,11 @@ fn compare_ranks_the_hands_by_their_scored_vf_errors() {
                 assert!(eps_cell.contains("none touched"), "{line}");
             } else {
                 let e = r.epsilon.expect("a touched trial has a quality score");
-                assert_eq!(eps_cell, format!("{e:.3} (1)"), "{line}");
+                assert_eq!(
+                    eps_cell,
+                    format!("{} (1)", graspmap::sweep::compare::fmt_eps(e)),
+                    "{line}"
+                );
                 if e > 0.0 && best.as_ref().is_none_or(|b| e > b.0) {
                     best = Some((e, r.plan.hand.clone()));
                 }
@@ -76,7 +80,13 @@ fn compare_ranks_the_hands_by_their_scored_vf_errors() {
             .find(|l| l.starts_with(&format!("| {grasp} ")))
             .unwrap();
         match best {
-            Some((e, h)) => assert!(row.contains(&format!("{h} (ε {e:.3}, n = 1)")), "{row}"),
+            Some((e, h)) => assert!(
+                row.contains(&format!(
+                    "{h} (ε {}, n = 1)",
+                    graspmap::sweep::compare::fmt_eps(e)
+                )),
+                "{row}"
+            ),
             None => assert!(row.contains("none in force closure"), "{row}"),
         }
     }

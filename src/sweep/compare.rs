@@ -125,7 +125,7 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
                 .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.hand.cmp(&a.1.hand)));
             match best {
                 Some((e, r)) if e > 0.0 => {
-                    let _ = write!(s, " {} (ε {e:.3}, n = {}) |", r.hand, r.epsilon.n);
+                    let _ = write!(s, " {} (ε {}, n = {}) |", r.hand, fmt_eps(e), r.epsilon.n);
                 }
                 _ => {
                     let _ = write!(s, " none in force closure |");
@@ -152,7 +152,12 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
                 let un: usize = r.unmatched_human.values().sum();
                 let quality = match (r.epsilon.mean, r.gws_volume.mean, r.force_closure_rate) {
                     (Some(e), Some(v), Some(fc)) => {
-                        format!("{e:.3} ({}) | {:.0} % | {v:.3}", r.epsilon.n, fc * 100.0)
+                        format!(
+                            "{} ({}) | {:.0} % | {v:.3}",
+                            fmt_eps(e),
+                            r.epsilon.n,
+                            fc * 100.0
+                        )
                     }
                     _ => "– (none touched) | – | –".to_string(),
                 };
@@ -174,6 +179,16 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
         let _ = writeln!(s);
     }
     s
+}
+
+/// ε with three decimals; a positive ε below 0.0005 (force closure, barely) reads "< 0.001",
+/// never "0.000".
+pub fn fmt_eps(e: f64) -> String {
+    if e > 0.0 && e < 0.0005 {
+        "< 0.001".into()
+    } else {
+        format!("{e:.3}")
+    }
 }
 
 /// Writes `out/compare.md` and `out/compare.svg` for the sweep in `dir`.
