@@ -73,6 +73,13 @@ pub struct PoseRecord {
     pub xyzw: [f32; 4],
 }
 
+impl From<PoseRecord> for Pose {
+    fn from(p: PoseRecord) -> Self {
+        let [x, y, z, w] = p.xyzw;
+        Pose::from_parts(vec3(p.xyz), Quat::from_xyzw(x, y, z, w).normalize())
+    }
+}
+
 impl From<Pose> for PoseRecord {
     fn from(p: Pose) -> Self {
         let q = p.rotation;

@@ -518,13 +518,18 @@ pub fn describe(t: &Trial) -> String {
             force
         );
     }
+    // The points in the object frame at the end of closing, as the VFs see them (the world
+    // frame would put a disc on its stand 60 mm "above" its own surface).
+    let inv = Pose::from(t.object_pose_after_close).inverse();
     for c in &t.contacts {
-        let _ = writeln!(s, "      {:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N", c.finger, c.link, c.point[0] * 1e3, c.point[1] * 1e3, c.point[2] * 1e3, c.normal[0], c.normal[1], c.normal[2], c.force_n);
+        let p = inv.transform_point(crate::math::vec3(c.point));
+        let n = inv.rotation * crate::math::vec3(c.normal);
+        let _ = writeln!(s, "      {:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N", c.finger, c.link, p.x * 1e3, p.y * 1e3, p.z * 1e3, n.x, n.y, n.z, c.force_n);
     }
     for c in &t.fixture_contacts {
         let _ = writeln!(
             s,
-            "      {:<7} {:<12} on {:<9} p [{:>6.1} {:>6.1} {:>6.1}] mm  {:>6.2} N",
+            "      {:<7} {:<12} on {:<9} p [{:>6.1} {:>6.1} {:>6.1}] mm (world)  {:>6.2} N",
             c.finger,
             c.link,
             c.body,
