@@ -522,3 +522,37 @@ fn data_folders_are_found_from_any_working_directory() {
     assert_eq!(code, 0, "negative numbers are values: {err}");
     assert!(out.contains("f3"), "{out}");
 }
+
+/// A squeezed object that creeps up beyond the lift is flagged, not silently "held": Barrett
+/// Power Sphere at the default 4 solver iterations rises far more than the 10 cm lift; at 16
+/// iterations it does not (docs/convergence.md).
+#[test]
+fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
+    let rise = |out: &str| -> f32 {
+        let l = out.lines().find(|l| l.contains("object rose")).unwrap();
+        let t = &l[l.find("object rose").unwrap() + "object rose".len()..];
+        t.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/power_sphere.json",
+        "--hand",
+        "barrett",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(rise(&out) > 105.0, "{out}");
+    assert!(out.contains("object_climbed true"), "{out}");
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/power_sphere.json",
+        "--hand",
+        "barrett",
+        "--param",
+        "solver_iterations=16",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(rise(&out) <= 105.0, "{out}");
+    assert!(out.contains("object_climbed false"), "{out}");
+}

@@ -42,7 +42,15 @@ pub struct Flags {
     pub no_contact: bool,
     /// Hand links touched each other (must never happen).
     pub self_contact: bool,
+    /// The object rose more than 5 mm beyond the lift: it moved up against the hand that held
+    /// it — a squeezed object creeping out under too few solver iterations (docs/convergence.md)
+    /// or a launch, not a grasp following the arm.
+    #[serde(default)]
+    pub object_climbed: bool,
 }
+
+/// How far beyond the lift an object may rise and still count as following it, m.
+pub const CLIMB_TOL_M: f32 = 0.005;
 
 /// The result of one trial: everything later stages (VF, logs, replay) consume.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -196,6 +204,10 @@ fn finish(
             object_fell: fell,
             no_contact: cs.fingers.is_empty(),
             self_contact: !run.physics.self_contacts.is_empty(),
+            object_climbed: run
+                .hold
+                .as_ref()
+                .is_some_and(|h| h.object_rise_m > h.lifted_m + CLIMB_TOL_M),
         },
         execution: run.execution,
         close: run.close,
@@ -602,8 +614,8 @@ pub fn describe(t: &Trial) -> String {
     let f = &t.flags;
     let _ = writeln!(
         s,
-        "  flags: bound_hit {} blow_up {} object_fell {} no_contact {} self_contact {}",
-        f.replan_bound_hit, f.blow_up, f.object_fell, f.no_contact, f.self_contact
+        "  flags: bound_hit {} blow_up {} object_fell {} no_contact {} self_contact {} object_climbed {}",
+        f.replan_bound_hit, f.blow_up, f.object_fell, f.no_contact, f.self_contact, f.object_climbed
     );
     s
 }

@@ -319,6 +319,17 @@ pub fn report_md(
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; dropped = touched but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len());
+    let held: Vec<&TrialRecord> = records
+        .iter()
+        .filter(|r| r.outcome == Outcome::Held)
+        .collect();
+    let climbed = held
+        .iter()
+        .filter(|r| r.flags.iter().any(|f| f == "object_climbed"))
+        .count();
+    if climbed > 0 {
+        let _ = writeln!(s, "Of the {} held trials, {climbed} are flagged `object_climbed`: the object rose more than 5 mm beyond the lift, creeping up against the squeezing hand (a solver artifact at few iterations, docs/convergence.md) — read those holds with care.\n", held.len());
+    }
     let _ = writeln!(s, "![VF errors](errors.svg)\n");
     if figure {
         let _ = writeln!(s, "![Hands × grasps, perfect data: end of closing and the robot vs human contacts and VFs](fig2.png)\n");

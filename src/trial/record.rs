@@ -159,6 +159,7 @@ impl TrialRecord {
                     (f.object_fell, "object_fell"),
                     (f.no_contact, "no_contact"),
                     (f.self_contact, "self_contact"),
+                    (f.object_climbed, "object_climbed"),
                 ] {
                     if on {
                         flags.push(n.to_string());
