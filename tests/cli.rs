@@ -533,26 +533,23 @@ fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
         let t = &l[l.find("object rose").unwrap() + "object rose".len()..];
         t.split_whitespace().next().unwrap().parse().unwrap()
     };
-    let (code, out, err) = graspmap(&[
-        "run",
-        "--scene",
-        "scenes/power_sphere.json",
-        "--hand",
-        "barrett",
-    ]);
-    assert_eq!(code, 0, "{out}{err}");
-    assert!(rise(&out) > 105.0, "{out}");
-    assert!(out.contains("object_climbed true"), "{out}");
-    let (code, out, err) = graspmap(&[
-        "run",
-        "--scene",
-        "scenes/power_sphere.json",
-        "--hand",
-        "barrett",
-        "--param",
-        "solver_iterations=16",
-    ]);
-    assert_eq!(code, 0, "{out}{err}");
-    assert!(rise(&out) <= 105.0, "{out}");
-    assert!(out.contains("object_climbed false"), "{out}");
+    for (iterations, climbs) in [("4", true), ("16", false)] {
+        let param = format!("solver_iterations={iterations}");
+        let (code, out, err) = graspmap(&[
+            "run",
+            "--scene",
+            "scenes/power_sphere.json",
+            "--hand",
+            "barrett",
+            "--param",
+            &param,
+        ]);
+        assert_eq!(code, 0, "{out}{err}");
+        assert_eq!(
+            rise(&out) > 105.0,
+            climbs,
+            "{iterations} iterations:\n{out}"
+        );
+        assert!(out.contains(&format!("object_climbed {climbs}")), "{out}");
+    }
 }

@@ -73,68 +73,43 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
         .collect();
     grasps.sort();
     grasps.dedup();
-    // Best hand per grasp and condition, one line each.
-    let _ = writeln!(s, "## Best hand per grasp\n");
-    let _ = write!(s, "| grasp |");
-    for c in &classes {
-        let _ = write!(s, " `{c}` |");
-    }
-    let _ = writeln!(s);
-    let _ = writeln!(s, "|---|{}", "---|".repeat(classes.len()));
-    for (g, label) in &grasps {
-        let _ = write!(s, "| {g} {label} |");
-        for c in &classes {
-            let mut rs: Vec<&SummaryRow> = rows
-                .iter()
-                .filter(|r| r.grasp == *g && r.condition == *c)
-                .collect();
-            rank(&mut rs);
-            match rs.first() {
-                Some(r) if r.position_error_mm.mean.is_some() => {
-                    let _ = write!(
-                        s,
-                        " {} ({:.1} mm, n = {}/{}) |",
-                        r.hand,
-                        r.position_error_mm.mean.unwrap_or_default(),
-                        r.scored,
-                        r.trials
-                    );
-                }
-                _ => {
-                    let _ = write!(s, " none scored |");
-                }
-            }
+    // Best hand per grasp and condition, one line each: by VF error, then by grasp quality.
+    grasp_table(&mut s, "Best hand per grasp", &grasps, &classes, |g, c| {
+        let mut rs: Vec<&SummaryRow> = rows
+            .iter()
+            .filter(|r| r.grasp == g && r.condition == c)
+            .collect();
+        rank(&mut rs);
+        match rs.first() {
+            Some(r) if r.position_error_mm.mean.is_some() => format!(
+                "{} ({:.1} mm, n = {}/{})",
+                r.hand,
+                r.position_error_mm.mean.unwrap_or_default(),
+                r.scored,
+                r.trials
+            ),
+            _ => "none scored".into(),
         }
-        let _ = writeln!(s);
-    }
-    let _ = writeln!(s);
-    let _ = writeln!(s, "## Best grasp quality per grasp (mean ε)\n");
-    let _ = write!(s, "| grasp |");
-    for c in &classes {
-        let _ = write!(s, " `{c}` |");
-    }
-    let _ = writeln!(s);
-    let _ = writeln!(s, "|---|{}", "---|".repeat(classes.len()));
-    for (g, label) in &grasps {
-        let _ = write!(s, "| {g} {label} |");
-        for c in &classes {
+    });
+    grasp_table(
+        &mut s,
+        "Best grasp quality per grasp (mean ε)",
+        &grasps,
+        &classes,
+        |g, c| {
             let best = rows
                 .iter()
-                .filter(|r| r.grasp == *g && r.condition == *c)
+                .filter(|r| r.grasp == g && r.condition == c)
                 .filter_map(|r| r.epsilon.mean.map(|e| (e, r)))
                 .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.hand.cmp(&a.1.hand)));
             match best {
                 Some((e, r)) if e > 0.0 => {
-                    let _ = write!(s, " {} (ε {}, n = {}) |", r.hand, fmt_eps(e), r.epsilon.n);
+                    format!("{} (ε {}, n = {})", r.hand, fmt_eps(e), r.epsilon.n)
                 }
-                _ => {
-                    let _ = write!(s, " none in force closure |");
-                }
+                _ => "none in force closure".into(),
             }
-        }
-        let _ = writeln!(s);
-    }
-    let _ = writeln!(s);
+        },
+    );
     for c in &classes {
         let _ = writeln!(s, "## Condition `{c}`\n");
         let _ = writeln!(s, "| grasp | rank | hand | scored/trials | missed | position error (mm) | orientation error (deg) | hold | unmatched human VFs | ε (n touched) | FC | GWS volume |");
@@ -179,6 +154,31 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
         let _ = writeln!(s);
     }
     s
+}
+
+/// A "## title" table with one row per grasp and one column per condition class.
+fn grasp_table(
+    s: &mut String,
+    title: &str,
+    grasps: &[(u8, &str)],
+    classes: &[&str],
+    cell: impl Fn(u8, &str) -> String,
+) {
+    let _ = writeln!(s, "## {title}\n");
+    let _ = write!(s, "| grasp |");
+    for c in classes {
+        let _ = write!(s, " `{c}` |");
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "|---|{}", "---|".repeat(classes.len()));
+    for (g, label) in grasps {
+        let _ = write!(s, "| {g} {label} |");
+        for c in classes {
+            let _ = write!(s, " {} |", cell(*g, c));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
 }
 
 /// ε with three decimals; a positive ε below 0.0005 (force closure, barely) reads "< 0.001",
