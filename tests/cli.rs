@@ -553,3 +553,39 @@ fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
         assert!(out.contains(&format!("object_climbed {climbs}")), "{out}");
     }
 }
+
+/// A miss is reported with how far it missed: the hand–object clearance at the end of closing
+/// (issue «Physically faithful grasps»), 0 for a grasp that touches.
+#[test]
+fn a_miss_reports_its_closing_clearance() {
+    let clearance = |out: &str| -> f32 {
+        let l = out
+            .lines()
+            .find(|l| l.contains("clearance at the end"))
+            .unwrap();
+        let t = &l[l.find("clearance at the end").unwrap() + "clearance at the end".len()..];
+        t.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/small_diameter.json",
+        "--hand",
+        "barrett",
+        "--object-error",
+        "5cm@60deg",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("no_contact true"), "{out}");
+    assert!(clearance(&out) > 20.0, "{out}");
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/small_diameter.json",
+        "--hand",
+        "barrett",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("no_contact false"), "{out}");
+    assert_eq!(clearance(&out), 0.0, "{out}");
+}

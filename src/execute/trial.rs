@@ -155,6 +155,7 @@ struct Closed {
     contacts: Vec<HandContact>,
     fixture_contacts: Vec<HandContact>,
     world_t_object: Pose,
+    clearance_m: f32,
 }
 
 impl Closed {
@@ -163,6 +164,7 @@ impl Closed {
             contacts: hand_object_contacts(hand, w),
             fixture_contacts: crate::sim::contacts::hand_fixture_contacts(hand, w),
             world_t_object: w.object_pose(),
+            clearance_m: w.hand_object_clearance(),
         }
     }
 }
@@ -189,6 +191,8 @@ fn finish(
     let fell = obj.translation.z < -0.05 || obj.translation.length() > 5.0;
     let blow = w.has_non_finite();
     let cs = contact_set(hand, &closed.contacts, closed.world_t_object);
+    let mut run = run;
+    run.physics.close_clearance_m = closed.clearance_m;
     Trial {
         spec: spec.clone(),
         grasp: scene.grasp.id(),
@@ -586,9 +590,10 @@ pub fn describe(t: &Trial) -> String {
     }
     let _ = writeln!(
         s,
-        "  object while closing: moved {:.1} mm, peak speed {:.3} m/s",
+        "  object while closing: moved {:.1} mm, peak speed {:.3} m/s; hand–object clearance at the end {:.1} mm",
         ph.object_displacement_close_m * 1e3,
-        ph.object_peak_speed_close_m_s
+        ph.object_peak_speed_close_m_s,
+        ph.close_clearance_m * 1e3
     );
     let _ = writeln!(
         s,

@@ -35,6 +35,10 @@ pub struct PhysicsRecord {
     /// order), with the pair's largest point force, N.
     #[serde(default)]
     pub self_contacts: BTreeMap<String, f32>,
+    /// The smallest hand–object distance at the end of closing, m (0 when touching): how far a
+    /// miss missed by.
+    #[serde(default)]
+    pub close_clearance_m: f32,
 }
 
 /// Accumulates a [`PhysicsRecord`] step by step.

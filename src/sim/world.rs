@@ -460,6 +460,39 @@ impl SimWorld {
         deepest
     }
 
+    /// The smallest distance between any hand link and the grasped object, m (0 when they
+    /// touch): how far a grasp that closed without touching missed by. A geometric readout for
+    /// the report, never a sensor.
+    pub fn hand_object_clearance(&self) -> f32 {
+        let mut hand = Vec::new();
+        let mut object = Vec::new();
+        for (_, c) in self.pw.colliders.iter() {
+            match ColliderTag::decode(c.user_data) {
+                Some(ColliderTag::Hand(_)) => hand.push(c),
+                Some(ColliderTag::Object) => object.push(c),
+                _ => {}
+            }
+        }
+        let mut best = f32::INFINITY;
+        for h in &hand {
+            for o in &object {
+                if let Ok(d) = rapier3d::parry::query::distance(
+                    h.position(),
+                    h.shape(),
+                    o.position(),
+                    o.shape(),
+                ) {
+                    best = best.min(d.distance.max(0.0));
+                }
+            }
+        }
+        if best.is_finite() {
+            best
+        } else {
+            0.0
+        }
+    }
+
     /// True when any body has a non-finite pose (a physics blow-up).
     pub fn has_non_finite(&self) -> bool {
         self.pw

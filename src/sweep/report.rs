@@ -201,7 +201,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume,close_clearance_mm");
     for g in &grid {
         s.push(',');
         s.push_str(g);
@@ -272,6 +272,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             opt(r.epsilon, 5),
             r.gws_volume.map(|v| format!("{v:.4e}")).unwrap_or_default()
         );
+        let _ = write!(s, ",{:.2}", r.close_clearance_m * 1e3);
         for g in &grid {
             let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();
             let _ = write!(s, ",{v}");
@@ -327,6 +328,15 @@ pub fn report_md(
         .iter()
         .filter(|r| r.flags.iter().any(|f| f == "object_climbed"))
         .count();
+    let mut misses: Vec<f32> = records
+        .iter()
+        .filter(|r| r.outcome == Outcome::Missed)
+        .map(|r| r.close_clearance_m * 1e3)
+        .collect();
+    if !misses.is_empty() {
+        misses.sort_by(f32::total_cmp);
+        let _ = writeln!(s, "The {} misses closed {:.1} mm (median; {:.1} to {:.1}) from the object: the smallest hand–object distance at the end of closing, `close_clearance_mm` in trials.csv.\n", misses.len(), misses[misses.len() / 2], misses[0], misses[misses.len() - 1]);
+    }
     if climbed > 0 {
         let _ = writeln!(s, "Of the {} held trials, {climbed} are flagged `object_climbed`: the object rose more than 5 mm beyond the lift, creeping up against the squeezing hand (a solver artifact at few iterations, docs/convergence.md) — read those holds with care.\n", held.len());
     }

@@ -79,6 +79,10 @@ pub struct TrialRecord {
     pub peak_wrist_torque_nm: f32,
     /// How deep the hand started inside the object or a fixture, m (a start pose must be clear).
     pub start_penetration_m: f32,
+    /// The smallest hand–object distance at the end of closing, m (0 when touching): how far a
+    /// missed grasp missed by.
+    #[serde(default)]
+    pub close_clearance_m: f32,
     /// Ferrari–Canny ε of the final contacts (0 without force closure; `None` without a
     /// trial). See [`crate::quality`].
     #[serde(default)]
@@ -220,6 +224,7 @@ impl TrialRecord {
                     peak_wrist_force_n: phys.peak_wrist_force_n,
                     peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
                     start_penetration_m: phys.start_penetration_m,
+                    close_clearance_m: phys.close_clearance_m,
                     epsilon: o.quality.map(|q| q.epsilon),
                     gws_volume: o.quality.map(|q| q.volume),
                     ..TrialRecord::empty(o, hash)
@@ -273,6 +278,7 @@ impl TrialRecord {
             peak_wrist_force_n: 0.0,
             peak_wrist_torque_nm: 0.0,
             start_penetration_m: 0.0,
+            close_clearance_m: 0.0,
             epsilon: None,
             gws_volume: None,
         }
