@@ -118,7 +118,8 @@ fn param_grid_sweep_names_groups_and_changes_the_physics() {
     let csv = std::fs::read_to_string(a.join("trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header.ends_with(",start_penetration_mm,epsilon,gws_volume,hand_friction"),
+        header
+            .ends_with(",start_penetration_mm,epsilon,gws_volume,close_clearance_mm,hand_friction"),
         "{header}"
     );
     assert!(
