@@ -18,6 +18,7 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -77,12 +78,16 @@ def qhull_quality(contact_set, com, rho, mu, edges=8):
 
 
 def main():
+    with tempfile.TemporaryDirectory(prefix="graspmap_check_quality_") as tmp:
+        return check(tmp)
+
+
+def check(out_dir):
     worst_e = worst_v = 0.0
     n = 0
     for hand in ["barrett", "karlsruhe", "franka"]:
         for scene in ["large_diameter", "small_diameter", "abducted_thumb", "pinch", "power_sphere", "precision_disc"]:
             for err in ["0", "5cm@0deg", "5cm@120deg"]:
-                out_dir = os.path.join("/tmp", "graspmap_check_quality")
                 res = subprocess.run(
                     [EXE, "run", "--scene", f"scenes/{scene}.json", "--hand", hand,
                      "--object-error", err, "--out", out_dir],
