@@ -523,16 +523,19 @@ fn data_folders_are_found_from_any_working_directory() {
     assert!(out.contains("f3"), "{out}");
 }
 
+/// The number printed right after `label` in `run`'s text.
+fn number_after(out: &str, label: &str) -> f32 {
+    let l = out.lines().find(|l| l.contains(label)).unwrap();
+    let t = &l[l.find(label).unwrap() + label.len()..];
+    t.split_whitespace().next().unwrap().parse().unwrap()
+}
+
 /// A squeezed object that creeps up beyond the lift is flagged, not silently "held": Barrett
 /// Power Sphere at the default 4 solver iterations rises far more than the 10 cm lift; at 16
 /// iterations it does not (docs/convergence.md).
 #[test]
 fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
-    let rise = |out: &str| -> f32 {
-        let l = out.lines().find(|l| l.contains("object rose")).unwrap();
-        let t = &l[l.find("object rose").unwrap() + "object rose".len()..];
-        t.split_whitespace().next().unwrap().parse().unwrap()
-    };
+    let rise = |out: &str| number_after(out, "object rose");
     for (iterations, climbs) in [("4", true), ("16", false)] {
         let param = format!("solver_iterations={iterations}");
         let (code, out, err) = graspmap(&[

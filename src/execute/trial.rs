@@ -109,6 +109,14 @@ impl Trial {
     }
 }
 
+/// A world-frame contact's point and normal in the frame `inv` maps the world into.
+fn in_frame(inv: &Pose, c: &HandContact) -> (Vec3, Vec3) {
+    (
+        inv.transform_point(crate::math::vec3(c.point)),
+        inv.rotation * crate::math::vec3(c.normal),
+    )
+}
+
 /// Groups contacts by real finger in the object frame `world_t_object` (the object's pose at
 /// the instant the contacts were taken). The one contact-set builder for robot and human.
 pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: Pose) -> ContactSet {
@@ -125,8 +133,7 @@ pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: P
         let Some(i) = fingers.iter().position(|f| f.finger == c.finger) else {
             continue;
         };
-        let p = inv.transform_point(crate::math::vec3(c.point));
-        let n = inv.rotation * crate::math::vec3(c.normal);
+        let (p, n) = in_frame(&inv, c);
         fingers[i].contacts.push(Contact {
             position: [p.x as f64, p.y as f64, p.z as f64],
             normal: [n.x as f64, n.y as f64, n.z as f64],
@@ -538,8 +545,7 @@ pub fn describe(t: &Trial) -> String {
     // frame would put a disc on its stand 60 mm "above" its own surface).
     let inv = Pose::from(t.object_pose_after_close).inverse();
     for c in &t.contacts {
-        let p = inv.transform_point(crate::math::vec3(c.point));
-        let n = inv.rotation * crate::math::vec3(c.normal);
+        let (p, n) = in_frame(&inv, c);
         let _ = writeln!(s, "      {:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N", c.finger, c.link, p.x * 1e3, p.y * 1e3, p.z * 1e3, n.x, n.y, n.z, c.force_n);
     }
     for c in &t.fixture_contacts {

@@ -198,12 +198,12 @@ pub fn close(
             // jitter of a finger pressed against an object or a limit.
             // A slider's stall speed is in m/s: at most a fifth of its closing speed (the
             // rad/s default would call any slow jaw stalled).
-            let stall_v =
-                if hand.tree.joints[d.joint.0].kind == crate::model::urdf::JointKind::Prismatic {
-                    params.stall_velocity.min(0.2 * d.velocity.abs())
-                } else {
-                    params.stall_velocity
-                };
+            let slider = hand.tree.joints[d.joint.0].kind == JointKind::Prismatic;
+            let stall_v = if slider {
+                params.stall_velocity.min(0.2 * d.velocity.abs())
+            } else {
+                params.stall_velocity
+            };
             if d.anchor.1.is_nan()
                 || (q - d.anchor.1).abs() > stall_v * params.stall_dwell_s
                 || w.t - d.started < warmup
@@ -231,7 +231,7 @@ pub fn close(
                 d.done = true;
                 d.stalled = true;
                 newly.push(di);
-                if hand.tree.joints[d.joint.0].kind == JointKind::Prismatic {
+                if slider {
                     stall_slider(hand, w, d.joint, d.dir * d.torque);
                 }
             }

@@ -439,21 +439,11 @@ impl SimWorld {
     /// Deepest overlap of a hand collider with the object or a fixture, m, by geometric query
     /// at the current poses (a trial's start pose must be clear: `scene::START_PENETRATION_TOL_M`).
     pub fn hand_penetration(&self) -> f32 {
-        let cols: Vec<(&Collider, Option<ColliderTag>)> = self
-            .pw
-            .colliders
-            .iter()
-            .map(|(_, c)| (c, ColliderTag::decode(c.user_data)))
-            .collect();
+        let hand = self.colliders_tagged(|t| matches!(t, ColliderTag::Hand(_)));
+        let others = self.colliders_tagged(|t| !matches!(t, ColliderTag::Hand(_)));
         let mut deepest: f32 = 0.0;
-        for (h, th) in &cols {
-            if !matches!(th, Some(ColliderTag::Hand(_))) {
-                continue;
-            }
-            for (o, to) in &cols {
-                if matches!(to, Some(ColliderTag::Hand(_)) | None) {
-                    continue;
-                }
+        for h in &hand {
+            for o in &others {
                 deepest = deepest.max(collider_penetration(h, o));
             }
         }
@@ -464,15 +454,8 @@ impl SimWorld {
     /// touch): how far a grasp that closed without touching missed by. A geometric readout for
     /// the report, never a sensor.
     pub fn hand_object_clearance(&self) -> f32 {
-        let mut hand = Vec::new();
-        let mut object = Vec::new();
-        for (_, c) in self.pw.colliders.iter() {
-            match ColliderTag::decode(c.user_data) {
-                Some(ColliderTag::Hand(_)) => hand.push(c),
-                Some(ColliderTag::Object) => object.push(c),
-                _ => {}
-            }
-        }
+        let hand = self.colliders_tagged(|t| matches!(t, ColliderTag::Hand(_)));
+        let object = self.colliders_tagged(|t| matches!(t, ColliderTag::Object));
         let mut best = f32::INFINITY;
         for h in &hand {
             for o in &object {
@@ -491,6 +474,16 @@ impl SimWorld {
         } else {
             0.0
         }
+    }
+
+    /// The colliders whose tag `want` accepts (untagged colliders never).
+    fn colliders_tagged(&self, want: impl Fn(ColliderTag) -> bool) -> Vec<&Collider> {
+        self.pw
+            .colliders
+            .iter()
+            .filter(|(_, c)| ColliderTag::decode(c.user_data).is_some_and(&want))
+            .map(|(_, c)| c)
+            .collect()
     }
 
     /// True when any body has a non-finite pose (a physics blow-up).
