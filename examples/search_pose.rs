@@ -1,23 +1,10 @@
 // Grid search for scene/mapping placement data (development aid, not part of the harness).
-// human:  search_pose human SCENE            -> offsets of the human palm (palm frame) scored by required fingers
+// (human palm placements: examples/tune_human.rs)
 // robot:  search_pose robot HAND SCENE       -> grasp centre (x, y, delta) of the hand's mapping entry
-use graspmap::execute::{run_human_reference, run_trial, ControllerParams, TrialSpec};
-use graspmap::math::{Pose, Vec3};
+use graspmap::execute::{run_trial, ControllerParams, TrialSpec};
 use graspmap::model::{HandModel, Scene};
 use graspmap::sim::SimParams;
-use graspmap::GraspType;
 use std::path::Path;
-
-fn required(g: GraspType) -> (&'static [&'static str], &'static [&'static str]) {
-    match g {
-        GraspType::LargeDiameter
-        | GraspType::SmallDiameter
-        | GraspType::AbductedThumb
-        | GraspType::PowerSphere => (&["palm", "thumb", "index", "middle", "ring", "little"], &[]),
-        GraspType::Pinch => (&["thumb", "index"], &["palm", "middle", "ring", "little"]),
-        GraspType::PrecisionDisc => (&["thumb", "index", "middle", "ring"], &["palm"]),
-    }
-}
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -36,46 +23,8 @@ fn main() {
         .map(|v| v.split(',').map(|s| s.parse().unwrap()).collect())
         .unwrap_or_else(|_| steps.clone());
     let mut results = vec![];
-    if a[1] == "human" {
-        let human = HandModel::load(Path::new("hands/human")).unwrap();
-        let scene0 = Scene::load(Path::new(&format!("scenes/{}.json", a[2]))).unwrap();
-        let (req, forb) = required(scene0.grasp);
-        for &x in &steps {
-            for &y in &steps {
-                for &z in &zsteps {
-                    let mut sc = scene0.clone();
-                    sc.object_t_palm =
-                        scene0.object_t_palm * Pose::from_translation(Vec3::new(x, y, z));
-                    // Scored at dt and dt/2; a reference must not shove its object (> 5 mm).
-                    let mut score = 0;
-                    let mut fingers: Vec<String> = Vec::new();
-                    for div in [1.0, 2.0] {
-                        let sim = SimParams {
-                            dt: sim.dt / div,
-                            ..sim
-                        };
-                        let Ok(t) = run_human_reference(&human, &sc, &sim) else {
-                            score -= 100;
-                            continue;
-                        };
-                        let f = t.fingers_in_contact();
-                        score += req.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32
-                            * 2
-                            - forb.iter().filter(|r| f.iter().any(|x| x == *r)).count() as i32 * 3
-                            - (t.flags.object_fell as i32) * 5
-                            - (t.physics.object_displacement_close_m > 0.005) as i32 * 4;
-                        if fingers.is_empty() {
-                            fingers = f;
-                        } else if fingers != f {
-                            score -= 3;
-                        }
-                    }
-                    let f = fingers;
-                    results.push((score, x, y, z, f));
-                }
-            }
-        }
-    } else {
+    {
+        assert_eq!(a[1], "robot", "usage: search_pose robot HAND SCENE");
         let mut hand = HandModel::load(&Path::new("hands").join(&a[2])).unwrap();
         let human = HandModel::load(Path::new("hands/human")).unwrap();
         let sc = Scene::load(Path::new(&format!("scenes/{}.json", a[3]))).unwrap();

@@ -536,23 +536,14 @@ fn number_after(out: &str, label: &str) -> f32 {
 #[test]
 fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
     let rise = |out: &str| number_after(out, "object rose");
-    for (iterations, climbs) in [("4", true), ("16", false)] {
-        let param = format!("solver_iterations={iterations}");
-        let (code, out, err) = graspmap(&[
-            "run",
-            "--scene",
-            "scenes/power_sphere.json",
-            "--hand",
-            "barrett",
-            "--param",
-            &param,
-        ]);
+    // Barrett Power Sphere rises 30-45 mm beyond the lift at 4 and 16 iterations
+    // (docs/convergence.md); Barrett Large Diameter follows the arm.
+    for (scene, climbs) in [("power_sphere", true), ("large_diameter", false)] {
+        let path = format!("scenes/{scene}.json");
+        let (code, out, err) = graspmap(&["run", "--scene", &path, "--hand", "barrett"]);
         assert_eq!(code, 0, "{out}{err}");
-        assert_eq!(
-            rise(&out) > 105.0,
-            climbs,
-            "{iterations} iterations:\n{out}"
-        );
+        assert!(out.contains("-> held"), "{scene}:\n{out}");
+        assert_eq!(rise(&out) > 105.0, climbs, "{scene}:\n{out}");
         assert!(out.contains(&format!("object_climbed {climbs}")), "{out}");
     }
 }

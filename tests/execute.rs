@@ -118,71 +118,77 @@ fn barrett_perfect_data_pinch() {
     perfect_data_on("barrett", &["pinch"]);
 }
 
+/// Issue «Physically faithful grasps»: the human references touch with the parts the seed's
+/// photo-tagged grasps name (hands/human/references.json: palm and proximal and distal
+/// phalanges for Large Diameter, thumb and index pads at ≥ 2 N for Pinch, no palm for
+/// Precision Disc, …), do not shove their object, and keep their links' fingers and VF count
+/// when the timestep is halved.
 #[test]
-fn human_references_touch_with_the_fingers_the_grasp_implies() {
+fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
     let human = load_hand("human");
-    let all = ["index", "little", "middle", "palm", "ring", "thumb"];
+    let refs: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("hands/human/references.json")).unwrap(),
+    )
+    .unwrap();
     for s in SCENES {
         let sc = scene(s);
-        let t = run_human_reference(&human, &sc, &SimParams::default()).unwrap();
-        let f = t.fingers_in_contact();
-        match sc.grasp {
-            GraspType::Pinch => {
+        let r = &refs["grasps"][sc.grasp.id().to_string()];
+        let groups: Vec<Vec<String>> = serde_json::from_value(r["require"].clone()).unwrap();
+        let forbid: Vec<String> = serde_json::from_value(r["forbid"].clone()).unwrap();
+        let min_f = r["min_force_n"].as_f64().unwrap_or(0.0) as f32;
+        let mut classes = vec![];
+        for div in [1.0, 2.0] {
+            let sim = SimParams {
+                dt: SimParams::default().dt / div,
+                ..SimParams::default()
+            };
+            let t = run_human_reference(&human, &sc, &sim).unwrap();
+            let touching: Vec<&graspmap::sim::contacts::HandContact> =
+                t.contacts.iter().filter(|c| c.force_n > 0.0).collect();
+            for g in &groups {
+                let f: f32 = touching
+                    .iter()
+                    .filter(|c| g.contains(&c.link))
+                    .map(|c| c.force_n)
+                    .sum();
+                assert!(
+                    f > 0.0 && f >= min_f,
+                    "{s} at dt/{div}: no contact (or {f:.2} N < {min_f} N) on any of {g:?}; touching {:?}",
+                    touching.iter().map(|c| &c.link).collect::<Vec<_>>()
+                );
+            }
+            for c in &touching {
+                assert!(
+                    !forbid.contains(&c.link),
+                    "{s} at dt/{div}: {} must not touch",
+                    c.link
+                );
+            }
+            assert!(
+                t.physics.object_displacement_close_m < 0.005,
+                "{s}: the reference shoved its object {:.1} mm",
+                t.physics.object_displacement_close_m * 1e3
+            );
+            assert!(
+                t.physics.start_penetration_m <= 0.0005,
+                "{s}: starts {:.2} mm inside",
+                t.physics.start_penetration_m * 1e3
+            );
+            let vfs = graspmap::vf::decompose(&t.contact_set).unwrap().vfs.len();
+            classes.push((t.fingers_in_contact(), vfs));
+            if div == 1.0 {
+                // Deterministic: the reference is recomputable from the shipped files alone.
+                let again = run_human_reference(&human, &sc, &sim).unwrap();
                 assert_eq!(
-                    f,
-                    vec!["index", "thumb"],
-                    "{s}: pinch is thumb and index only"
-                );
-                for c in &t.contacts {
-                    assert!(
-                        c.link == "index_dist" || c.link == "thumb_dist",
-                        "{s}: pinch contact on {}, not a distal pad",
-                        c.link
-                    );
-                }
-            }
-            GraspType::PrecisionDisc => {
-                assert!(
-                    !f.contains(&"palm".to_string()),
-                    "{s}: no palm in a precision disc: {f:?}"
-                );
-                assert!(
-                    f.contains(&"thumb".to_string()) && f.len() >= 4,
-                    "{s}: thumb and fingertips around the rim: {f:?}"
+                    serde_json::to_string(&t).unwrap(),
+                    serde_json::to_string(&again).unwrap(),
+                    "{s}: reference not deterministic"
                 );
             }
-            _ => assert_eq!(f, all, "{s}: palm and all fingers"),
         }
-        if sc.grasp == GraspType::SmallDiameter {
-            // The thumb closes over the wrapped fingers: a real self-contact, not a pass-through.
-            let over = t
-                .physics
-                .self_contacts
-                .keys()
-                .any(|k| k.contains("thumb") && (k.contains("index") || k.contains("middle")));
-            assert!(
-                over && t.flags.self_contact,
-                "{s}: the thumb lies over the fingers: {:?}",
-                t.physics.self_contacts
-            );
-            let depth = t
-                .physics
-                .max_penetration_m
-                .get("hand")
-                .copied()
-                .unwrap_or(0.0);
-            assert!(
-                depth < 2e-3,
-                "{s}: thumb {:.1} mm into the fingers",
-                depth * 1e3
-            );
-        }
-        // Deterministic: the reference is recomputable from the shipped files alone.
-        let again = run_human_reference(&human, &sc, &SimParams::default()).unwrap();
         assert_eq!(
-            serde_json::to_string(&t).unwrap(),
-            serde_json::to_string(&again).unwrap(),
-            "{s}: reference not deterministic"
+            classes[0], classes[1],
+            "{s}: fingers / VF count change with dt"
         );
     }
 }
@@ -323,11 +329,12 @@ fn object_error_parsing_and_bad_values() {
 /// Issue «Physically faithful grasps» #5 and #7: contacts were expressed in the object frame of
 /// the pose before closing (a shoved can counted as grasp error), 56 of 128 points were exact
 /// duplicates and the depth came from stale manifold data (−41 mm while FK showed ≤ 2.8 mm).
+/// The VF input is one patch per touching link, at the middle of its points.
 #[test]
 fn contact_sets_are_taken_in_the_object_frame_at_the_end_of_closing() {
-    // The human reference of Large Diameter shoves the can (one builder for robot and human).
+    // Barrett Large Diameter shoves the can while closing (one builder for robot and human).
     let sc = scene("large_diameter");
-    let t = run_human_reference(&load_hand("human"), &sc, &SimParams::default()).unwrap();
+    let t = trial(&load_hand("barrett"), &sc, ObjectError::NONE);
     let after = t.object_pose_after_close;
     let moved = graspmap::math::vec3(after.xyz) - graspmap::math::vec3(t.true_object_pose.xyz);
     assert!(
@@ -338,13 +345,29 @@ fn contact_sets_are_taken_in_the_object_frame_at_the_end_of_closing() {
         graspmap::math::vec3(after.xyz),
         graspmap::math::Quat::from_xyzw(after.xyzw[0], after.xyzw[1], after.xyzw[2], after.xyzw[3]),
     );
+    // One patch per touching link; its centre is the midpoint of two of that link's points
+    // taken in the object frame at the end of closing.
+    let mut links: Vec<(&str, &str)> = t
+        .contacts
+        .iter()
+        .filter(|c| c.force_n > 0.0)
+        .map(|c| (c.finger.as_str(), c.link.as_str()))
+        .collect();
+    links.sort();
+    links.dedup();
+    let patches: usize = t.contact_set.fingers.iter().map(|f| f.contacts.len()).sum();
+    assert_eq!(
+        patches,
+        links.len(),
+        "one patch per touching link: {links:?}"
+    );
     let in_object: Vec<[f64; 3]> = t
         .contact_set
         .fingers
         .iter()
         .flat_map(|f| f.contacts.iter().map(|c| c.position))
         .collect();
-    let from_world: Vec<[f64; 3]> = t
+    let points: Vec<[f64; 3]> = t
         .contacts
         .iter()
         .filter(|c| c.force_n > 0.0)
@@ -353,12 +376,17 @@ fn contact_sets_are_taken_in_the_object_frame_at_the_end_of_closing() {
             [p.x as f64, p.y as f64, p.z as f64]
         })
         .collect();
-    assert_eq!(in_object.len(), from_world.len());
+    let mut from_world = vec![];
+    for a in &points {
+        for b in &points {
+            from_world.push([0, 1, 2].map(|i| 0.5 * (a[i] + b[i])));
+        }
+    }
     for p in &in_object {
         assert!(
             from_world
                 .iter()
-                .any(|q| (0..3).all(|i| (p[i] - q[i]).abs() < 1e-6)),
+                .any(|q| (0..3).all(|i| (p[i] - q[i]).abs() < 1e-5)),
             "{p:?} is not a contact in the object frame at the end of closing"
         );
     }

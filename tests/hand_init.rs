@@ -376,7 +376,7 @@ fn the_shipped_allegro_loads_its_obj_palm_by_package_path_and_holds_the_can() {
     for f in ["palm", "thumb", "middle", "ring"] {
         assert!(
             text.lines()
-                .any(|l| l.trim_start().starts_with(f) && l.contains("contacts,")),
+                .any(|l| l.trim_start().starts_with(f) && l.contains("patches,")),
             "{f} touches the can:\n{text}"
         );
     }

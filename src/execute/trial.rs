@@ -118,8 +118,21 @@ fn in_frame(inv: &Pose, c: &HandContact) -> (Vec3, Vec3) {
 }
 
 /// Groups contacts by real finger in the object frame `world_t_object` (the object's pose at
-/// the instant the contacts were taken). The one contact-set builder for robot and human.
-pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: Pose) -> ContactSet {
+/// the instant the contacts were taken), one contact per touching link: its contact patch —
+/// the centre of the patch (midpoint of its two farthest manifold points: the middle of a
+/// line contact along a can, the centre of a face contact), the mean normal, the summed force.
+/// Neither the number of manifold points Rapier keeps for a patch (1–4) nor how the solver
+/// spreads the force over them (statically indeterminate along a line contact) is physics,
+/// and both change with the timestep (docs/convergence.md); the patch is also what a tactile
+/// pad, or the paper's photo tagging (one mark per phalanx), reports. The one contact-set
+/// builder for robot and human; `tagged` leaves the forces out (unit forces, as the paper's
+/// human contacts tagged on photos: the human reference stands in for those).
+pub fn contact_set(
+    hand: &HandModel,
+    contacts: &[HandContact],
+    world_t_object: Pose,
+    tagged: bool,
+) -> ContactSet {
     let inv = world_t_object.inverse();
     let mut fingers: Vec<FingerContacts> = hand
         .fingers
@@ -129,23 +142,52 @@ pub fn contact_set(hand: &HandModel, contacts: &[HandContact], world_t_object: P
             contacts: vec![],
         })
         .collect();
+    // (finger index, link) in order of first appearance, with the patch's points and normals.
+    type Patch<'a> = ((usize, &'a str), Vec<Vec3>, Vec3, f32);
+    let mut patches: Vec<Patch> = Vec::new();
     for c in contacts.iter().filter(|c| c.force_n > 0.0) {
         let Some(i) = fingers.iter().position(|f| f.finger == c.finger) else {
             continue;
         };
         let (p, n) = in_frame(&inv, c);
+        match patches.iter_mut().find(|x| x.0 == (i, c.link.as_str())) {
+            Some(x) => {
+                x.1.push(p);
+                x.2 += n;
+                x.3 += c.force_n;
+            }
+            None => patches.push(((i, c.link.as_str()), vec![p], n, c.force_n)),
+        }
+    }
+    for ((i, _), points, nsum, f) in patches {
+        let p = patch_centre(&points);
+        let n = nsum.normalize_or_zero();
         fingers[i].contacts.push(Contact {
             position: [p.x as f64, p.y as f64, p.z as f64],
             normal: [n.x as f64, n.y as f64, n.z as f64],
-            force: Some(c.force_n as f64),
+            force: (!tagged).then_some(f as f64),
         });
     }
     fingers.retain(|f| !f.contacts.is_empty());
     ContactSet {
         version: 1,
-        frame: "object frame at the end of closing, m".into(),
+        frame: "object frame at the end of closing, one contact patch per link, m".into(),
         fingers,
     }
+}
+
+/// Centre of a contact patch: the midpoint of its two farthest points (first pair on ties).
+fn patch_centre(points: &[Vec3]) -> Vec3 {
+    let mut best = (points[0], points[0], -1.0f32);
+    for (k, a) in points.iter().enumerate() {
+        for b in &points[k..] {
+            let d = (*a - *b).length_squared();
+            if d > best.2 {
+                best = (*a, *b, d);
+            }
+        }
+    }
+    (best.0 + best.1) * 0.5
 }
 
 /// The believed object pose for an error: translation offset and yaw about the object origin.
@@ -197,7 +239,8 @@ fn finish(
     let obj = w.object_pose();
     let fell = obj.translation.z < -0.05 || obj.translation.length() > 5.0;
     let blow = w.has_non_finite();
-    let cs = contact_set(hand, &closed.contacts, closed.world_t_object);
+    let human = run.execution.is_none();
+    let cs = contact_set(hand, &closed.contacts, closed.world_t_object, human);
     let mut run = run;
     run.physics.close_clearance_m = closed.clearance_m;
     Trial {
@@ -369,6 +412,10 @@ fn run_trial_inner(
     Ok((finish(hand, scene, &w, spec, believed, run, closed), clock))
 }
 
+/// How far beyond the photographed palm pose a volar human reference presses its palm, m:
+/// 2 mm against the arm coupling's 5 kN/m is a 10 N push, a firm human power grasp.
+pub const HUMAN_PALM_PRESS_M: f32 = 0.0;
+
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,
 /// preshape `mapping[G_h]` closed until stall. Deterministic.
 pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
@@ -380,6 +427,14 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
     let pre = human.preshape(&entry.preshape)?;
     let world_t_palm = scene.world_t_object * scene.object_t_palm;
     let base = world_t_palm * human.base_t_palm().inverse();
+    // A volar grasp presses the palm onto the object (the target lies HUMAN_PALM_PRESS_M
+    // beyond the photographed palm, along its normal; the arm coupling turns that into a
+    // steady push); the fingers then close around an object that stays where it was
+    // photographed.
+    let press = if entry.volar { HUMAN_PALM_PRESS_M } else { 0.0 };
+    let target = world_t_palm
+        * Pose::from_translation(Vec3::new(0.0, 0.0, press))
+        * human.base_t_palm().inverse();
     let mut w = SimWorld::build_mounted(
         human,
         base,
@@ -390,9 +445,10 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         crate::sim::Mount::Rigid,
     )?;
     let start_penetration_m = w.hand_penetration();
+    w.fix_object();
     hold_open(human, &mut w, pre);
     for _ in 0..(sim.settle_s / sim.dt).round() as usize {
-        w.drive_wrist(base);
+        w.drive_wrist(target);
         w.step();
     }
     let mut monitor = crate::sim::monitor::Monitor::default();
@@ -532,10 +588,16 @@ pub fn describe(t: &Trial) -> String {
         }
     );
     for f in &t.contact_set.fingers {
-        let force: f64 = f.contacts.iter().filter_map(|c| c.force).sum();
+        // From the contacts themselves: a human reference's set carries no forces (tagged).
+        let force: f32 = t
+            .contacts
+            .iter()
+            .filter(|c| c.finger == f.finger)
+            .map(|c| c.force_n.max(0.0))
+            .sum();
         let _ = writeln!(
             s,
-            "    {:<7} {:>2} contacts, {:>6.2} N",
+            "    {:<7} {:>2} patches, {:>6.2} N",
             f.finger,
             f.contacts.len(),
             force

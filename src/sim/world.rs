@@ -288,6 +288,12 @@ impl SimWorld {
         })
     }
 
+    /// Holds the object where it is (a fixed body from now on): the human reference's object
+    /// stays where the grasp was photographed.
+    pub fn fix_object(&mut self) {
+        self.pw.bodies[self.object].set_body_type(RigidBodyType::Fixed, true);
+    }
+
     /// One physics step (skipped once the state has blown up).
     pub fn step(&mut self) {
         if !self.blown_up {

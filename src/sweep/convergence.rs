@@ -97,7 +97,7 @@ pub struct Study {
 
 fn spread(v: &[Option<f64>]) -> Option<f64> {
     let xs: Vec<f64> = v.iter().flatten().copied().collect();
-    if xs.len() != v.len() {
+    if !xs.is_empty() && xs.len() != v.len() {
         return None; // scored at some settings only: the class already differs
     }
     let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
@@ -222,5 +222,22 @@ impl Study {
             );
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spread;
+
+    #[test]
+    fn a_trial_never_scored_has_no_spread_and_one_scored_at_some_settings_only_has_none() {
+        // Missed at every setting: the class decides alone (nothing moved).
+        assert_eq!(spread(&[None, None, None, None]), Some(0.0));
+        // Scored at some settings only: undefined (the class differs anyway).
+        assert_eq!(spread(&[Some(1.0), None, Some(2.0), Some(1.5)]), None);
+        assert_eq!(
+            spread(&[Some(1.0), Some(4.0), Some(2.0), Some(1.5)]),
+            Some(3.0)
+        );
     }
 }

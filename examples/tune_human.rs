@@ -1,0 +1,117 @@
+// Places a human reference palm (development aid, not part of the harness): a grid of palm
+// offsets (palm frame, m) around the scene's `human_palm_in_object`, each run at dt, dt/2, dt/4
+// and 2x iterations and scored by hands/human/references.json (required link groups, forbidden
+// links, least force) and by whether the links and VF count stay the same at every setting.
+//   XS=.. YS=.. ZS=.. cargo run --release --example tune_human SCENE
+use graspmap::execute::run_human_reference;
+use graspmap::math::{Pose, Vec3};
+use graspmap::model::{HandModel, Scene};
+use graspmap::sim::SimParams;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+fn list(var: &str, dflt: &str) -> Vec<f32> {
+    std::env::var(var)
+        .unwrap_or(dflt.into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect()
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let human = HandModel::load(Path::new("hands/human")).unwrap();
+    let scene0 = Scene::load(Path::new(&format!("scenes/{}.json", a[1]))).unwrap();
+    let refs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("hands/human/references.json").unwrap())
+            .unwrap();
+    let r = &refs["grasps"][scene0.grasp.id().to_string()];
+    let groups: Vec<Vec<String>> = serde_json::from_value(r["require"].clone()).unwrap();
+    let forbid: Vec<String> = serde_json::from_value(r["forbid"].clone()).unwrap();
+    let min_f = r["min_force_n"].as_f64().unwrap_or(0.0) as f32;
+    let base = SimParams::default();
+    let mut half = base;
+    half.dt /= 2.0;
+    let mut quarter = base;
+    quarter.dt /= 4.0;
+    let mut iters = base;
+    iters.solver_iterations *= 2;
+    let all = [base, half, quarter, iters];
+    let n_set: usize = std::env::var("SETTINGS")
+        .map(|v| v.parse().unwrap())
+        .unwrap_or(4);
+    let mut results = vec![];
+    for &x in &list("XS", "0") {
+        for &y in &list("YS", "0") {
+            for &z in &list("ZS", "0") {
+                let mut sc = scene0.clone();
+                sc.object_t_palm =
+                    scene0.object_t_palm * Pose::from_translation(Vec3::new(x, y, z));
+                let mut score = 0i32;
+                let mut seen: Vec<(BTreeSet<String>, usize)> = vec![];
+                let mut notes = String::new();
+                for sim in &all[..n_set] {
+                    let Ok(t) = run_human_reference(&human, &sc, sim) else {
+                        score -= 100;
+                        continue;
+                    };
+                    if t.physics.start_penetration_m > 0.0005 {
+                        score -= 100;
+                    }
+                    let links: BTreeSet<String> = t
+                        .contacts
+                        .iter()
+                        .filter(|c| c.force_n > 0.0)
+                        .map(|c| c.link.clone())
+                        .collect();
+                    let force = |g: &Vec<String>| -> f32 {
+                        t.contacts
+                            .iter()
+                            .filter(|c| g.contains(&c.link))
+                            .map(|c| c.force_n)
+                            .sum()
+                    };
+                    let met = groups
+                        .iter()
+                        .filter(|g| g.iter().any(|l| links.contains(l)) && force(g) >= min_f)
+                        .count();
+                    let bad = forbid.iter().filter(|l| links.contains(*l)).count();
+                    score += 2 * met as i32 - 3 * bad as i32 - 2 * t.close.timed_out as i32;
+                    let vfs = graspmap::vf::decompose(&t.contact_set)
+                        .map(|d| d.vfs.len())
+                        .unwrap_or(0);
+                    if !seen.is_empty() && seen[0] != (links.clone(), vfs) {
+                        score -= 4;
+                    }
+                    let miss: Vec<&str> = groups
+                        .iter()
+                        .filter(|g| !(g.iter().any(|l| links.contains(l)) && force(g) >= min_f))
+                        .map(|g| g[0].as_str())
+                        .collect();
+                    notes += &format!(
+                        " | {}/{} miss {:?} vf{} pen{:.1}{}",
+                        met,
+                        groups.len(),
+                        miss,
+                        vfs,
+                        t.physics.start_penetration_m * 1e3,
+                        if t.close.timed_out { " TO" } else { "" }
+                    );
+                    seen.push((links, vfs));
+                }
+                let l: Vec<String> = seen
+                    .first()
+                    .map(|s| s.0.iter().cloned().collect())
+                    .unwrap_or_default();
+                results.push((score, x, y, z, notes, l.join(",")));
+            }
+        }
+    }
+    results.sort_by_key(|r| std::cmp::Reverse(r.0));
+    for r in results.iter().take(10) {
+        println!(
+            "score {:3} offset [{:.4}, {:.4}, {:.4}]{}\n      {}",
+            r.0, r.1, r.2, r.3, r.4, r.5
+        );
+    }
+}
