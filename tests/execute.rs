@@ -41,6 +41,10 @@ fn perfect_data(hand_name: &str, skip: &[&str]) {
     perfect_data_on(hand_name, &scenes);
 }
 
+/// Perfect-data trials that do not hold yet: the Karlsruhe fingertips press on the disc's top
+/// face rather than around its rim (no force closure).
+const KNOWN_DROPS: [&str; 1] = ["karlsruhe/precision_disc"];
+
 fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
     let hand = load_hand(hand_name);
     let limit = SimParams::default().arm_force_limit_n;
@@ -59,6 +63,13 @@ fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
             !t.flags.blow_up && !t.flags.object_fell,
             "{what}: flags {:?}",
             t.flags
+        );
+        // Holds the 10 cm lift, except the known drops (issue «Physically faithful grasps»).
+        let held = t.hold.as_ref().is_some_and(|h| h.held);
+        assert!(
+            held || KNOWN_DROPS.contains(&what.as_str()),
+            "{what}: dropped in the hold test: {:?}",
+            t.hold
         );
         let e = t.execution.as_ref().unwrap();
         let volar = matches!(
@@ -96,22 +107,14 @@ fn barrett_perfect_data_every_grasp() {
 
 #[test]
 fn karlsruhe_perfect_data_every_grasp() {
-    perfect_data("karlsruhe", &["pinch"]);
+    perfect_data("karlsruhe", &[]);
 }
 
-// Known failures (issue «Physically faithful grasps»), kept visible as ignored tests until the
-// pinch placements are re-derived. Karlsruhe (Pinch mapped to Power, SPEC §1): its start pose
-// is clear since the block stands on a 70 mm pedestal, but the opposed thumb closes onto the
-// index beside the 22 mm block, and a grid search over the grasp centre (`examples/search_pose`,
-// dt and dt/2) found no placement that holds it with fingertips only. Barrett: the fingertips
-// squeeze the block out of the pinch (object shoved 14 mm while closing); its outcome flips
-// with dt, and the same search found no fingertip-only placement that holds at both.
-#[test]
-#[ignore = "known failure: the Karlsruhe thumb closes onto the index beside the pinch block"]
-fn karlsruhe_perfect_data_pinch() {
-    perfect_data_on("karlsruhe", &["pinch"]);
-}
-
+// Known failure (issue «Physically faithful grasps»), kept visible as an ignored test until the
+// pinch placement is re-derived. Barrett: the fingertips squeeze the block out of the pinch
+// (object shoved 14 mm while closing); its outcome flips with dt, and a grid search over the
+// grasp centre (`examples/search_pose`, dt and dt/2) found no fingertip-only placement that
+// holds at both. (Karlsruhe Pinch holds since its grasp centre moved to (−40, −30) mm.)
 #[test]
 #[ignore = "known failure: the Barrett fingertips squeeze the pinch block out; not converged in dt"]
 fn barrett_perfect_data_pinch() {
