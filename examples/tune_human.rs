@@ -77,9 +77,12 @@ fn main() {
                         .count();
                     let bad = forbid.iter().filter(|l| links.contains(*l)).count();
                     score += 2 * met as i32 - 3 * bad as i32 - 2 * t.close.timed_out as i32;
-                    let vfs = graspmap::vf::decompose(&t.contact_set)
-                        .map(|d| d.vfs.len())
-                        .unwrap_or(0);
+                    let dec = graspmap::vf::decompose(&t.contact_set).ok();
+                    let vfs = dec.as_ref().map(|d| d.vfs.len()).unwrap_or(0);
+                    let parts: Vec<String> = dec
+                        .iter()
+                        .flat_map(|d| d.vfs.iter().map(|v| v.fingers.join("+")))
+                        .collect();
                     if !seen.is_empty() && seen[0] != (links.clone(), vfs) {
                         score -= 4;
                     }
@@ -89,11 +92,12 @@ fn main() {
                         .map(|g| g[0].as_str())
                         .collect();
                     notes += &format!(
-                        " | {}/{} miss {:?} vf{} pen{:.1}{}",
+                        " | {}/{} miss {:?} vf{} {:?} pen{:.1}{}",
                         met,
                         groups.len(),
                         miss,
                         vfs,
+                        parts,
                         t.physics.start_penetration_m * 1e3,
                         if t.close.timed_out { " TO" } else { "" }
                     );

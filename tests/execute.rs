@@ -177,8 +177,25 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
                 "{s}: starts {:.2} mm inside",
                 t.physics.start_penetration_m * 1e3
             );
-            let vfs = graspmap::vf::decompose(&t.contact_set).unwrap().vfs.len();
-            classes.push((t.fingers_in_contact(), vfs));
+            let dec = graspmap::vf::decompose(&t.contact_set).unwrap();
+            let vf_of = |f: &str| {
+                dec.vfs
+                    .iter()
+                    .position(|v| v.fingers.iter().any(|x| x == f))
+            };
+            for (key, apart) in [("opposed", true), ("together", false)] {
+                let pairs: Vec<[String; 2]> =
+                    serde_json::from_value(r[key].clone()).unwrap_or_default();
+                for [a, b] in &pairs {
+                    let (va, vb) = (vf_of(a), vf_of(b));
+                    assert!(
+                        va.is_some() && vb.is_some() && (va != vb) == apart,
+                        "{s} at dt/{div}: {a} and {b} must be {key}: {:?}",
+                        dec.vfs.iter().map(|v| &v.fingers).collect::<Vec<_>>()
+                    );
+                }
+            }
+            classes.push((t.fingers_in_contact(), dec.vfs.len()));
             if div == 1.0 {
                 // Deterministic: the reference is recomputable from the shipped files alone.
                 let again = run_human_reference(&human, &sc, &sim).unwrap();
