@@ -418,3 +418,35 @@ fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
     let narrow = pairs(&p.sim);
     assert!(wide > 50 && narrow * 4 < wide, "{wide} vs {narrow}");
 }
+
+/// Issue «Physically faithful grasps», "what must hold afterwards": with perfect data every human
+/// VF is matched by a robot VF in at least 10 of the 12 trials. Read from the committed
+/// results/default/trials.csv, which `default_results_regenerate_byte_identically` pins to what
+/// the code computes.
+#[test]
+fn with_perfect_data_every_human_vf_is_matched_in_ten_of_twelve() {
+    let csv = std::fs::read_to_string(repo().join("results/default/trials.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (cond, unmatched, scored) = (
+        col("condition"),
+        col("unmatched_human"),
+        col("position_error_mm"),
+    );
+    let perfect: Vec<Vec<&str>> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[cond] == "none")
+        .collect();
+    assert_eq!(perfect.len(), 12);
+    let matched: Vec<&str> = perfect
+        .iter()
+        .filter(|r| r[unmatched].is_empty() && !r[scored].is_empty())
+        .map(|r| r[col("id")])
+        .collect();
+    assert!(
+        matched.len() >= 10,
+        "only {} of 12: {matched:?}",
+        matched.len()
+    );
+}
