@@ -412,10 +412,6 @@ fn run_trial_inner(
     Ok((finish(hand, scene, &w, spec, believed, run, closed), clock))
 }
 
-/// How far beyond the photographed palm pose a volar human reference presses its palm, m:
-/// 2 mm against the arm coupling's 5 kN/m is a 10 N push, a firm human power grasp.
-pub const HUMAN_PALM_PRESS_M: f32 = 0.0;
-
 /// The human reference grasp: the human hand's palm frame at p_h→o on the TRUE object pose,
 /// preshape `mapping[G_h]` closed until stall. Deterministic.
 pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
@@ -427,14 +423,6 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
     let pre = human.preshape(&entry.preshape)?;
     let world_t_palm = scene.world_t_object * scene.object_t_palm;
     let base = world_t_palm * human.base_t_palm().inverse();
-    // A volar grasp presses the palm onto the object (the target lies HUMAN_PALM_PRESS_M
-    // beyond the photographed palm, along its normal; the arm coupling turns that into a
-    // steady push); the fingers then close around an object that stays where it was
-    // photographed.
-    let press = if entry.volar { HUMAN_PALM_PRESS_M } else { 0.0 };
-    let target = world_t_palm
-        * Pose::from_translation(Vec3::new(0.0, 0.0, press))
-        * human.base_t_palm().inverse();
     let mut w = SimWorld::build_mounted(
         human,
         base,
@@ -445,10 +433,12 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         crate::sim::Mount::Rigid,
     )?;
     let start_penetration_m = w.hand_penetration();
+    // The object stays where it was photographed: the reference never shoves it (it did, by a
+    // different amount at every timestep, hands/human/README.md).
     w.fix_object();
     hold_open(human, &mut w, pre);
     for _ in 0..(sim.settle_s / sim.dt).round() as usize {
-        w.drive_wrist(target);
+        w.drive_wrist(base);
         w.step();
     }
     let mut monitor = crate::sim::monitor::Monitor::default();
