@@ -3,6 +3,7 @@
 // and 2x iterations and scored by hands/human/references.json (required link groups, forbidden
 // links, least force) and by whether the links and VF count stay the same at every setting.
 //   XS=.. YS=.. ZS=.. cargo run --release --example tune_human SCENE
+use graspmap::execute::references::References;
 use graspmap::execute::run_human_reference;
 use graspmap::math::{Pose, Vec3};
 use graspmap::model::{HandModel, Scene};
@@ -22,13 +23,11 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let human = HandModel::load(Path::new("hands/human")).unwrap();
     let scene0 = Scene::load(Path::new(&format!("scenes/{}.json", a[1]))).unwrap();
-    let refs: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string("hands/human/references.json").unwrap())
-            .unwrap();
-    let r = &refs["grasps"][scene0.grasp.id().to_string()];
-    let groups: Vec<Vec<String>> = serde_json::from_value(r["require"].clone()).unwrap();
-    let forbid: Vec<String> = serde_json::from_value(r["forbid"].clone()).unwrap();
-    let min_f = r["min_force_n"].as_f64().unwrap_or(0.0) as f32;
+    let refs = References::load(Path::new("hands/human/references.json")).unwrap();
+    let req = refs
+        .of(scene0.grasp)
+        .expect("the grasp has requirements")
+        .clone();
     let base = SimParams::default();
     let mut half = base;
     half.dt /= 2.0;
@@ -64,19 +63,11 @@ fn main() {
                         .filter(|c| c.force_n > 0.0)
                         .map(|c| c.link.clone())
                         .collect();
-                    let force = |g: &Vec<String>| -> f32 {
-                        t.contacts
-                            .iter()
-                            .filter(|c| g.contains(&c.link))
-                            .map(|c| c.force_n)
-                            .sum()
-                    };
-                    let met = groups
-                        .iter()
-                        .filter(|g| g.iter().any(|l| links.contains(l)) && force(g) >= min_f)
-                        .count();
-                    let bad = forbid.iter().filter(|l| links.contains(*l)).count();
-                    score += 2 * met as i32 - 3 * bad as i32 - 2 * t.close.timed_out as i32;
+                    let unmet = req.unmet(&t);
+                    let met = req.require.len() - unmet.groups.len();
+                    score += 2 * met as i32
+                        - 3 * unmet.violations.len() as i32
+                        - 2 * t.close.timed_out as i32;
                     let dec = graspmap::vf::decompose(&t.contact_set).ok();
                     let vfs = dec.as_ref().map(|d| d.vfs.len()).unwrap_or(0);
                     let parts: Vec<String> = dec
@@ -86,16 +77,12 @@ fn main() {
                     if !seen.is_empty() && seen[0] != (links.clone(), vfs) {
                         score -= 4;
                     }
-                    let miss: Vec<&str> = groups
-                        .iter()
-                        .filter(|g| !(g.iter().any(|l| links.contains(l)) && force(g) >= min_f))
-                        .map(|g| g[0].as_str())
-                        .collect();
                     notes += &format!(
-                        " | {}/{} miss {:?} vf{} {:?} pen{:.1}{}",
+                        " | {}/{} missing {:?} {:?} vf{} {:?} pen{:.1}{}",
                         met,
-                        groups.len(),
-                        miss,
+                        req.require.len(),
+                        unmet.groups,
+                        unmet.violations,
                         vfs,
                         parts,
                         t.physics.start_penetration_m * 1e3,

@@ -531,8 +531,8 @@ fn number_after(out: &str, label: &str) -> f32 {
 }
 
 /// A squeezed object that creeps up beyond the lift is flagged, not silently "held": Barrett
-/// Power Sphere at the default 4 solver iterations rises far more than the 10 cm lift; at 16
-/// iterations it does not (docs/convergence.md).
+/// Power Sphere rises far more than the 10 cm lift (docs/convergence.md); a can held by
+/// Barrett Large Diameter follows the arm and is not flagged.
 #[test]
 fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
     let rise = |out: &str| number_after(out, "object rose");
@@ -552,14 +552,7 @@ fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
 /// (issue «Physically faithful grasps»), 0 for a grasp that touches.
 #[test]
 fn a_miss_reports_its_closing_clearance() {
-    let clearance = |out: &str| -> f32 {
-        let l = out
-            .lines()
-            .find(|l| l.contains("clearance at the end"))
-            .unwrap();
-        let t = &l[l.find("clearance at the end").unwrap() + "clearance at the end".len()..];
-        t.split_whitespace().next().unwrap().parse().unwrap()
-    };
+    let clearance = |out: &str| number_after(out, "clearance at the end");
     let (code, out, err) = graspmap(&[
         "run",
         "--scene",

@@ -129,16 +129,13 @@ fn barrett_perfect_data_pinch() {
 #[test]
 fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
     let human = load_hand("human");
-    let refs: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(repo().join("hands/human/references.json")).unwrap(),
+    let refs = graspmap::execute::references::References::load(
+        &repo().join("hands/human/references.json"),
     )
     .unwrap();
     for s in SCENES {
         let sc = scene(s);
-        let r = &refs["grasps"][sc.grasp.id().to_string()];
-        let groups: Vec<Vec<String>> = serde_json::from_value(r["require"].clone()).unwrap();
-        let forbid: Vec<String> = serde_json::from_value(r["forbid"].clone()).unwrap();
-        let min_f = r["min_force_n"].as_f64().unwrap_or(0.0) as f32;
+        let r = refs.of(sc.grasp).expect("every grasp has requirements");
         let mut classes = vec![];
         for div in [1.0, 2.0] {
             let sim = SimParams {
@@ -146,27 +143,16 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
                 ..SimParams::default()
             };
             let t = run_human_reference(&human, &sc, &sim).unwrap();
-            let touching: Vec<&graspmap::sim::contacts::HandContact> =
-                t.contacts.iter().filter(|c| c.force_n > 0.0).collect();
-            for g in &groups {
-                let f: f32 = touching
+            let unmet = r.unmet(&t);
+            assert!(
+                unmet.is_empty(),
+                "{s} at dt/{div}: {unmet:?}; touching {:?}",
+                t.contacts
                     .iter()
-                    .filter(|c| g.contains(&c.link))
-                    .map(|c| c.force_n)
-                    .sum();
-                assert!(
-                    f > 0.0 && f >= min_f,
-                    "{s} at dt/{div}: no contact (or {f:.2} N < {min_f} N) on any of {g:?}; touching {:?}",
-                    touching.iter().map(|c| &c.link).collect::<Vec<_>>()
-                );
-            }
-            for c in &touching {
-                assert!(
-                    !forbid.contains(&c.link),
-                    "{s} at dt/{div}: {} must not touch",
-                    c.link
-                );
-            }
+                    .filter(|c| c.force_n > 0.0)
+                    .map(|c| &c.link)
+                    .collect::<Vec<_>>()
+            );
             assert!(
                 t.physics.object_displacement_close_m < 0.005,
                 "{s}: the reference shoved its object {:.1} mm",
@@ -178,23 +164,6 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
                 t.physics.start_penetration_m * 1e3
             );
             let dec = graspmap::vf::decompose(&t.contact_set).unwrap();
-            let vf_of = |f: &str| {
-                dec.vfs
-                    .iter()
-                    .position(|v| v.fingers.iter().any(|x| x == f))
-            };
-            for (key, apart) in [("opposed", true), ("together", false)] {
-                let pairs: Vec<[String; 2]> =
-                    serde_json::from_value(r[key].clone()).unwrap_or_default();
-                for [a, b] in &pairs {
-                    let (va, vb) = (vf_of(a), vf_of(b));
-                    assert!(
-                        va.is_some() && vb.is_some() && (va != vb) == apart,
-                        "{s} at dt/{div}: {a} and {b} must be {key}: {:?}",
-                        dec.vfs.iter().map(|v| &v.fingers).collect::<Vec<_>>()
-                    );
-                }
-            }
             classes.push((t.fingers_in_contact(), dec.vfs.len()));
             if div == 1.0 {
                 // Deterministic: the reference is recomputable from the shipped files alone.

@@ -2,6 +2,7 @@
 //! (SPEC §3), and the human reference grasps. Output: a plain-data [`trial::Trial`].
 
 pub mod plan;
+pub mod references;
 pub mod robot;
 pub mod sensing;
 pub mod spec;
