@@ -1,6 +1,6 @@
 // Places a human reference palm (development aid, not part of the harness): a grid of palm
 // offsets (palm frame, m) around the scene's `human_palm_in_object`, each run at dt, dt/2, dt/4
-// and 2x iterations and scored by hands/human/references.json (required link groups, forbidden
+// and 2x iterations (each at the hand–hand margins MARGINS) and scored by hands/human/references.json (required link groups, forbidden
 // links, least force) and by whether the links and VF count stay the same at every setting.
 //   XS=.. YS=.. ZS=.. cargo run --release --example tune_human SCENE
 use graspmap::execute::references::References;
@@ -35,10 +35,21 @@ fn main() {
     quarter.dt /= 4.0;
     let mut iters = base;
     iters.solver_iterations *= 2;
-    let all = [base, half, quarter, iters];
     let n_set: usize = std::env::var("SETTINGS")
         .map(|v| v.parse().unwrap())
         .unwrap_or(4);
+    // Each setting at every hand–hand speculative margin (MARGINS, m): the margin changes only
+    // the solver's constraint order, so a reference that needs one of them is on a knife edge.
+    let settings = [base, half, quarter, iters];
+    let all: Vec<SimParams> = list("MARGINS", "0.004,0.02")
+        .into_iter()
+        .flat_map(|m| {
+            settings[..n_set].iter().map(move |s| SimParams {
+                self_contact_margin_m: m,
+                ..*s
+            })
+        })
+        .collect();
     let mut results = vec![];
     for &x in &list("XS", "0") {
         for &y in &list("YS", "0") {
@@ -49,7 +60,7 @@ fn main() {
                 let mut score = 0i32;
                 let mut seen: Vec<(BTreeSet<String>, usize)> = vec![];
                 let mut notes = String::new();
-                for sim in &all[..n_set] {
+                for sim in &all {
                     let Ok(t) = run_human_reference(&human, &sc, sim) else {
                         score -= 100;
                         continue;

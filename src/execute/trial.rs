@@ -52,6 +52,11 @@ pub struct Flags {
 /// How far beyond the lift an object may rise and still count as following it, m.
 pub const CLIMB_TOL_M: f32 = 0.005;
 
+/// A touching link's contact patch spans its manifold points on the object at most this far
+/// apart, m (1 mm: the depth a 120 Hz contact sinks under a grasp's load, docs/rapier-notes.md
+/// §5): where the link touches, not only where the solver put the load this step.
+pub const EXTENT_M: f32 = 1e-3;
+
 /// The result of one trial: everything later stages (VF, logs, replay) consume.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Trial {
@@ -119,8 +124,10 @@ fn in_frame(inv: &Pose, c: &HandContact) -> (Vec3, Vec3) {
 
 /// Groups contacts by real finger in the object frame `world_t_object` (the object's pose at
 /// the instant the contacts were taken), one contact per touching link: its contact patch —
-/// the centre of the patch (midpoint of its two farthest manifold points: the middle of a
-/// line contact along a can, the centre of a face contact), the mean normal, the summed force.
+/// the centre of the patch (midpoint of its two farthest manifold points, counting the points
+/// of `extent` — the link's manifold points within [`EXTENT_M`] of the object — so that a line
+/// contact along a can is its middle whichever end carries the load; the centre of a face
+/// contact), the mean normal and summed force of the loaded points.
 /// Neither the number of manifold points Rapier keeps for a patch (1–4) nor how the solver
 /// spreads the force over them (statically indeterminate along a line contact) is physics,
 /// and both change with the timestep (docs/convergence.md); the patch is also what a tactile
@@ -130,6 +137,7 @@ fn in_frame(inv: &Pose, c: &HandContact) -> (Vec3, Vec3) {
 pub fn contact_set(
     hand: &HandModel,
     contacts: &[HandContact],
+    extent: &[(String, [f32; 3])],
     world_t_object: Pose,
     tagged: bool,
 ) -> ContactSet {
@@ -159,7 +167,13 @@ pub fn contact_set(
             None => patches.push(((i, c.link.as_str()), vec![p], n, c.force_n)),
         }
     }
-    for ((i, _), points, nsum, f) in patches {
+    for ((i, link), mut points, nsum, f) in patches {
+        points.extend(
+            extent
+                .iter()
+                .filter(|(l, _)| l.as_str() == link)
+                .map(|(_, p)| inv.transform_point(crate::math::vec3(*p))),
+        );
         let p = patch_centre(&points);
         let n = nsum.normalize_or_zero();
         fingers[i].contacts.push(Contact {
@@ -202,6 +216,8 @@ pub fn believed_pose(true_pose: Pose, err: &super::spec::ObjectError) -> Pose {
 /// The state at the end of closing: what the grasp is evaluated on.
 struct Closed {
     contacts: Vec<HandContact>,
+    /// Hand–object manifold points within [`EXTENT_M`] (link, world point): patch extents.
+    extent: Vec<(String, [f32; 3])>,
     fixture_contacts: Vec<HandContact>,
     world_t_object: Pose,
     clearance_m: f32,
@@ -211,6 +227,7 @@ impl Closed {
     fn take(hand: &HandModel, w: &SimWorld) -> Closed {
         Closed {
             contacts: hand_object_contacts(hand, w),
+            extent: crate::sim::contacts::hand_object_points_within(hand, w, EXTENT_M),
             fixture_contacts: crate::sim::contacts::hand_fixture_contacts(hand, w),
             world_t_object: w.object_pose(),
             clearance_m: w.hand_object_clearance(),
@@ -240,7 +257,13 @@ fn finish(
     let fell = obj.translation.z < -0.05 || obj.translation.length() > 5.0;
     let blow = w.has_non_finite();
     let human = run.execution.is_none();
-    let cs = contact_set(hand, &closed.contacts, closed.world_t_object, human);
+    let cs = contact_set(
+        hand,
+        &closed.contacts,
+        &closed.extent,
+        closed.world_t_object,
+        human,
+    );
     let mut run = run;
     run.physics.close_clearance_m = closed.clearance_m;
     Trial {

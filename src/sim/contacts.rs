@@ -96,6 +96,41 @@ pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> 
     contacts_where(hand, w, |t| t == ColliderTag::Object)
 }
 
+/// Manifold points of hand–object pairs at most `within_m` apart (touching or nearly), as
+/// (link name, world point on the hand): the extent of each link's contact region, whether or
+/// not the solver put force through that point this step. A line contact (a palm on a can)
+/// carries its load at one end or the other depending on a sub-millimetre tilt; its extent
+/// does not flip with it.
+pub fn hand_object_points_within(
+    hand: &HandModel,
+    w: &SimWorld,
+    within_m: f32,
+) -> Vec<(String, [f32; 3])> {
+    let mut out = Vec::new();
+    for pair in w.pw.narrow_phase.contact_pairs() {
+        let (t1, t2) = (tag(w, pair.collider1), tag(w, pair.collider2));
+        let (link, hand_is_1) = match (t1, t2) {
+            (Some(ColliderTag::Hand(l)), Some(ColliderTag::Object)) => (l, true),
+            (Some(ColliderTag::Object), Some(ColliderTag::Hand(l))) => (l, false),
+            _ => continue,
+        };
+        let hand_col = if hand_is_1 {
+            pair.collider1
+        } else {
+            pair.collider2
+        };
+        let cpose = *w.pw.colliders[hand_col].position();
+        for m in pair.manifolds() {
+            for p in m.points.iter().filter(|p| p.dist <= within_m) {
+                let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
+                let wp = cpose.transform_point(local);
+                out.push((hand.tree.link_ref(link).name.clone(), [wp.x, wp.y, wp.z]));
+            }
+        }
+    }
+    out
+}
+
 /// All current hand–fixture contacts (table, stands) with their forces.
 pub fn hand_fixture_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
     contacts_where(hand, w, |t| matches!(t, ColliderTag::Fixture(_)))

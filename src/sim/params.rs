@@ -23,6 +23,13 @@ pub struct SimParams {
     /// reference loses its contacts at 2x iterations), so it is not the default yet
     /// (docs/performance.md).
     pub prediction_distance_m: f32,
+    /// Speculative margin between two links of the hand, m (default: 0.004). Links of
+    /// neighbouring fingers sit 4–20 mm apart for the whole trial; inside the 20 mm margin above
+    /// each of their ~170 points would be a multibody constraint (a mass-matrix solve) every
+    /// step, though none can close that gap within a step (0.96 m/s at 4 mm and 240 Hz). Hand–
+    /// hand solver contacts farther apart than this are dropped before the solver (a contact
+    /// hook); hand–object and hand–fixture contacts keep the full margin.
+    pub self_contact_margin_m: f32,
     /// Gravity along −z, m/s² (default: 9.81).
     pub gravity: f32,
     /// Friction of hand links (default: 0.8, rubber-like pads on plastic/metal).
@@ -58,6 +65,7 @@ impl Default for SimParams {
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
             prediction_distance_m: 0.02,
+            self_contact_margin_m: 0.004,
             gravity: 9.81,
             hand_friction: 0.8,
             stall_velocity: 0.15,
@@ -93,6 +101,7 @@ impl SimParams {
                 self.prediction_distance_m
             ));
         }
+        pos(self.self_contact_margin_m, "self_contact_margin_m")?;
         pos(self.stall_velocity, "stall_velocity")?;
         pos(self.stall_dwell_s, "stall_dwell_s")?;
         pos(self.close_timeout_s, "close_timeout_s")?;

@@ -91,6 +91,55 @@ pub struct SimWorld {
     /// Constant forces along slider axes (a stalled jaw motor at its force limit), applied
     /// before every step.
     pub slider_forces: Vec<SliderForce>,
+    /// Drops far hand–hand speculative contacts before the solver.
+    hooks: SelfContactMargin,
+}
+
+/// The contact hook of [`SimParams::self_contact_margin_m`]: solver contacts between two hand
+/// links farther apart than the margin are removed, unless the links' relative velocity would
+/// close the gap within a step or the point pushed in the last step. Such a speculative
+/// contact gets no impulse, so the physics is the same up to the order in which the solver
+/// visits the remaining constraints (its colouring changes, so results are not bit-identical
+/// to not dropping them); the solver just does not carry (and factor) it.
+struct SelfContactMargin {
+    margin: f32,
+    dt: f32,
+}
+
+impl PhysicsHooks for SelfContactMargin {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        let hand = |h: ColliderHandle| {
+            matches!(
+                ctx.colliders
+                    .get(h)
+                    .and_then(|c| ColliderTag::decode(c.user_data)),
+                Some(ColliderTag::Hand(_))
+            )
+        };
+        if !(hand(ctx.collider1) && hand(ctx.collider2)) {
+            return;
+        }
+        let margin = self.margin;
+        let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
+        let bodies = ctx.bodies;
+        let dt = self.dt;
+        if let Some(m) = ctx.rigid_mut() {
+            let n = *m.normal;
+            let points = &m.manifold.points;
+            let vel = |b: Option<RigidBodyHandle>, p: Vec3| {
+                b.and_then(|h| bodies.get(h))
+                    .map(|rb| rb.velocity_at_point(p))
+                    .unwrap_or_default()
+            };
+            m.solver_contacts.retain(|c| {
+                // Anchors are world points inside the hook.
+                let closing = (vel(b2, c.anchor2) - vel(b1, c.anchor1)).dot(n) * dt;
+                let id = (c.contact_id[0] & !rapier3d::geometry::NEW_CONTACT_BIT) as usize;
+                let pushed = points.get(id).is_some_and(|p| p.data.impulse != 0.0);
+                c.dist < margin || c.dist + closing < margin || pushed
+            });
+        }
+    }
 }
 
 /// A force a slider's motor applies between its two bodies along the joint axis: what a
@@ -285,6 +334,10 @@ impl SimWorld {
             blown_up: false,
             slider_forces: Vec::new(),
             clock: Default::default(),
+            hooks: SelfContactMargin {
+                margin: params.self_contact_margin_m,
+                dt: params.dt,
+            },
         })
     }
 
@@ -309,7 +362,7 @@ impl SimWorld {
                 self.pw.bodies[f.child].add_force(force, true);
                 self.pw.bodies[f.parent].add_force_at_point(-force, at, true);
             }
-            self.pw.step();
+            self.pw.step_with_events(&self.hooks, &());
             self.blown_up = self.has_non_finite() || self.multibody_non_finite();
         }
         self.t += self.pw.integration_parameters.dt;
@@ -579,7 +632,8 @@ fn build_hand(
                         ColliderTag::Hand(k),
                         hand_groups(hand, k),
                         params.hand_friction,
-                    ),
+                    )
+                    .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS),
                     Some(b),
                 );
             }
