@@ -536,11 +536,22 @@ fn number_after(out: &str, label: &str) -> f32 {
 #[test]
 fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
     let rise = |out: &str| number_after(out, "object rose");
-    // Barrett Power Sphere rises 30-45 mm beyond the lift at 4 and 16 iterations
+    // At the defaults Barrett Power Sphere 5 cm off at 180 deg rises ~20 mm beyond the lift
     // (docs/convergence.md); Barrett Large Diameter follows the arm.
-    for (scene, climbs) in [("power_sphere", true), ("large_diameter", false)] {
+    for (scene, error, climbs) in [
+        ("power_sphere", "5cm@180deg", true),
+        ("large_diameter", "0", false),
+    ] {
         let path = format!("scenes/{scene}.json");
-        let (code, out, err) = graspmap(&["run", "--scene", &path, "--hand", "barrett"]);
+        let (code, out, err) = graspmap(&[
+            "run",
+            "--scene",
+            &path,
+            "--hand",
+            "barrett",
+            "--object-error",
+            error,
+        ]);
         assert_eq!(code, 0, "{out}{err}");
         assert!(out.contains("-> held"), "{scene}:\n{out}");
         assert_eq!(rise(&out) > 105.0, climbs, "{scene}:\n{out}");

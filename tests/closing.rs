@@ -269,7 +269,7 @@ fn same_inputs_give_bit_identical_results() {
 
 #[test]
 fn sensing_settings_are_applied() {
-    // Contact recycling off (fresh points for sensing), stiff contacts, 240 Hz.
+    // Contact recycling off (fresh points for sensing), stiff contacts, 480 Hz.
     let hand = load_hand("barrett");
     let pre = hand.preshape("wrap").unwrap();
     let p = SimParams::default();
@@ -286,7 +286,7 @@ fn sensing_settings_are_applied() {
     let ip = &w.pw.integration_parameters;
     assert!(!ip.contact_recycling);
     assert_eq!(ip.contact_softness.natural_frequency, 120.0);
-    assert_close(ip.dt, 1.0 / 240.0, 1e-9, "dt");
+    assert_close(ip.dt, 1.0 / 480.0, 1e-9, "dt");
 }
 
 /// Issue «Physically faithful grasps» #1: the wrist had unlimited force (3.5 kN into a stand).
@@ -360,8 +360,10 @@ fn the_arm_carries_the_hand_and_its_wrist_sensor_reads_the_weight() {
         )
         .unwrap();
         let mut peak: f32 = 0.0;
-        for k in 0..480 {
-            let z = 0.5 - 0.3 * (k as f32 / 240.0).min(1.0);
+        // 0.3 m down over 1 s, then held there for 1 s.
+        let steps = (2.0 / params.dt).round() as usize;
+        for k in 0..steps {
+            let z = 0.5 - 0.3 * (k as f32 * params.dt).min(1.0);
             w.drive_wrist(Pose::from_parts(Vec3::new(0.0, 0.0, z), base.rotation));
             w.step();
             peak = peak.max(w.wrist_wrench().0.length());

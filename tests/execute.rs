@@ -100,25 +100,16 @@ fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
     }
 }
 
+// Barrett Pinch holds at the defaults since dt became 1/480 s (at 1/240 s the fingertips
+// squeezed the block out); it is not converged (it misses at dt/4, docs/convergence.md).
 #[test]
 fn barrett_perfect_data_every_grasp() {
-    perfect_data("barrett", &["pinch"]);
+    perfect_data("barrett", &[]);
 }
 
 #[test]
 fn karlsruhe_perfect_data_every_grasp() {
     perfect_data("karlsruhe", &[]);
-}
-
-// Known failure (issue «Physically faithful grasps»), kept visible as an ignored test until the
-// pinch placement is re-derived. Barrett: the fingertips squeeze the block out of the pinch
-// (object shoved 14 mm while closing); its outcome flips with dt, and a grid search over the
-// grasp centre (`examples/search_pose`, dt and dt/2) found no fingertip-only placement that
-// holds at both. (Karlsruhe Pinch holds since its grasp centre moved to (−40, −30) mm.)
-#[test]
-#[ignore = "known failure: the Barrett fingertips squeeze the pinch block out; not converged in dt"]
-fn barrett_perfect_data_pinch() {
-    perfect_data_on("barrett", &["pinch"]);
 }
 
 /// Issue «Physically faithful grasps»: the human references touch with the parts the seed's

@@ -7,7 +7,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimParams {
-    /// Time step, s (default: 1/240). 240 Hz keeps fingertip motion < 1 mm per step.
+    /// Time step, s (default: 1/480). Chosen by the convergence study (docs/convergence.md): at
+    /// 1/480 s, 35 of the default sweep's 84 trials converge over dt, dt/2, dt/4 and 2x
+    /// iterations and 59 keep their class; with 1/240 s as the base, 30 and 53 (several trials
+    /// agreed at 1/480, 1/960 and 2x iterations and differed only at 1/240).
     pub dt: f32,
     /// Solver iterations (default: 4); 8 gained little in the measurements.
     pub solver_iterations: usize,
@@ -26,7 +29,7 @@ pub struct SimParams {
     /// Speculative margin between two links of the hand, m (default: 0.004). Links of
     /// neighbouring fingers sit 4–20 mm apart for the whole trial; inside the 20 mm margin above
     /// each of their ~170 points would be a multibody constraint (a mass-matrix solve) every
-    /// step, though none can close that gap within a step (0.96 m/s at 4 mm and 240 Hz). Hand–
+    /// step, though none can close that gap within a step (1.9 m/s at 4 mm and 480 Hz). Hand–
     /// hand solver contacts farther apart than this are dropped before the solver (a contact
     /// hook); hand–object and hand–fixture contacts keep the full margin.
     pub self_contact_margin_m: f32,
@@ -60,7 +63,7 @@ pub struct SimParams {
 impl Default for SimParams {
     fn default() -> Self {
         SimParams {
-            dt: 1.0 / 240.0,
+            dt: 1.0 / 480.0,
             solver_iterations: 4,
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
