@@ -1,5 +1,6 @@
 //! Where a free-space physics step goes: a hand held open far from everything, its DoF and the
-//! contact pairs Rapier carries. `cargo run --release --example step_cost -- HAND [PRESHAPE]`.
+//! contact pairs Rapier carries.
+//! `cargo run --release --example step_cost -- HAND [PRESHAPE] [PREDICTION_M] [SELF_MARGIN_M]`.
 use graspmap::math::Pose;
 use graspmap::model::{HandModel, ObjectModel};
 use graspmap::sim::world::ColliderTag;
@@ -18,6 +19,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut params = SimParams::default();
     if let Some(d) = args.get(2) {
         params.prediction_distance_m = d.parse()?;
+    }
+    if let Some(m) = args.get(3) {
+        params.self_contact_margin_m = m.parse()?;
     }
     let mut w = SimWorld::build(
         &hand,

@@ -143,7 +143,9 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
             });
             let o = out.expect("ran")?;
             let steps = o.trial.as_ref().map(|t| t.steps).unwrap_or(0);
-            println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < 20 ms for Barrett)", per * 1e3, steps as f64 / per, 1.0 / per);
+            // Issue «Speed»: 20 ms per Barrett trial, 40 ms per Karlsruhe trial.
+            let target_ms = if h == "barrett" { 20 } else { 40 };
+            println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < {target_ms} ms for {h})", per * 1e3, steps as f64 / per, 1.0 / per);
             let runs = f64::from(timed.max(1));
             let phases: Vec<String> = crate::sim::Phase::ALL
                 .iter()
