@@ -159,10 +159,10 @@ def mujoco_trial(m, start, close):
     return steps * dt, contacts, bool(np.all(np.isfinite(d.qpos)))
 
 
-def graspmap_sweep(exe):
+def graspmap_sweep(exe, dt):
     spec = {"version": 1, "name": "mujoco_compare", "hands": ["barrett"],
             "scenes": ["large_diameter"], "include_no_error": True, "rho_m": [0.05],
-            "directions": 6, "hold_test": False}
+            "directions": 6, "hold_test": False, "params": {"dt": dt}}
     with tempfile.TemporaryDirectory() as d:
         sp = os.path.join(d, "spec.json")
         json.dump(spec, open(sp, "w"))
@@ -180,6 +180,8 @@ def main():
     ap.add_argument("--graspmap", default=os.path.join(REPO, "target/release/graspmap"))
     ap.add_argument("--dt", type=float, nargs="*", default=[1 / 240, 1 / 500, 1 / 1000])
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds (median taken)")
+    ap.add_argument("--graspmap-dt", type=float, nargs="*", default=[1 / 480, 1 / 240],
+                    help="graspmap timesteps (its default is 1/480 s)")
     a = ap.parse_args()
     try:
         import mujoco
@@ -196,8 +198,9 @@ def main():
             sim = sum(o[0] for o in out)
             res.setdefault(("mujoco " + mujoco.__version__, dt), []).append(
                 (sim, wall, [o[1] for o in out], all(o[2] for o in out)))
-        sim, wall, n = graspmap_sweep(a.graspmap)
-        res.setdefault(("graspmap", 1 / 240), []).append((sim, wall, None, True))
+        for dt in a.graspmap_dt:
+            sim, wall, n = graspmap_sweep(a.graspmap, dt)
+            res.setdefault(("graspmap", dt), []).append((sim, wall, None, True))
     print(f"| engine | dt | sim s per wall s | wall ms per trial | notes |")
     print("|---|---|---|---|---|")
     for (eng, dt), runs in res.items():
