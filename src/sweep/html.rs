@@ -6,7 +6,7 @@
 
 use super::report::SummaryRow;
 use super::SweepSpec;
-use crate::render::{LoggedTrial, RgbImage};
+use crate::render::LoggedTrial;
 use crate::trial::TrialRecord;
 use base64::Engine;
 use rayon::prelude::*;
@@ -41,8 +41,9 @@ fn data_uri(mime: &str, bytes: &[u8]) -> String {
 
 /// What the report shows of one trial's log (absent when the sweep ran without logs).
 pub struct TrialPictures {
-    /// Key-frame strip (start, first touch, replans, closed, lifted) and the contact comparison.
-    pub strip: RgbImage,
+    /// Key-frame strip (start, first touch, replans, closed, lifted) and the contact comparison,
+    /// PNG-encoded when drawn (a decoded strip is ~0.35 MB, its PNG ~20 KB).
+    pub strip_png: Vec<u8>,
     /// Names of the strip's frames, in order.
     pub frames: Vec<String>,
     /// Event timeline: (t, kind).
@@ -53,26 +54,26 @@ pub struct TrialPictures {
     pub log: String,
 }
 
-/// Reads the log of every trial that has one in `out/logs/` (in parallel). A log that cannot be
-/// read is reported on stderr and left out, never an error of the sweep (its results are
-/// already written). `None` = no usable log.
-pub fn logged_trials(out: &Path, records: &[TrialRecord]) -> Vec<Option<LoggedTrial>> {
-    records
-        .par_iter()
-        .map(|r| {
-            let path = out.join(log_of(r));
-            if !path.is_file() {
-                return None;
-            }
-            match crate::log::read::read_log(&path).and_then(|l| LoggedTrial::from_log(&l)) {
-                Ok(t) => Some(t),
-                Err(e) => {
-                    eprintln!("warning: report.html: no pictures of {}: {e}", r.plan.id);
-                    None
-                }
-            }
-        })
-        .collect()
+/// Reads the log of every given trial that has one in `out/logs/` (in parallel). A log that
+/// cannot be read is reported on stderr and left out, never an error of the sweep (its results
+/// are already written). `None` = no usable log. Holds every decoded log at once (~2 MB each):
+/// for the few trials of a figure, not for a whole sweep (see [`trial_pictures`]).
+pub fn logged_trials(out: &Path, records: &[&TrialRecord]) -> Vec<Option<LoggedTrial>> {
+    records.par_iter().map(|r| logged_trial(out, r)).collect()
+}
+
+fn logged_trial(out: &Path, r: &TrialRecord) -> Option<LoggedTrial> {
+    let path = out.join(log_of(r));
+    if !path.is_file() {
+        return None;
+    }
+    match crate::log::read::read_log(&path).and_then(|l| LoggedTrial::from_log(&l)) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            eprintln!("warning: report.html: no pictures of {}: {e}", r.plan.id);
+            None
+        }
+    }
 }
 
 /// A record's log, relative to the sweep folder.
@@ -80,21 +81,18 @@ pub fn log_of(r: &TrialRecord) -> String {
     format!("logs/{}.mcap", TrialRecord::file_stem(&r.plan.id))
 }
 
-/// Draws the key-frame strip of every trial read by [`logged_trials`] (in parallel; each
-/// picture depends only on its log).
-pub fn trial_pictures(
-    trials: &[Option<LoggedTrial>],
-    records: &[TrialRecord],
-) -> Vec<Option<TrialPictures>> {
-    trials
+/// Draws the key-frame strip of every trial that has a log in `out/logs/` (in parallel; each
+/// picture depends only on its log). Each log is decoded, drawn and dropped in turn, so memory
+/// holds the PNGs, not the logs: a sweep's report costs ~20 KB per trial, not ~2 MB.
+pub fn trial_pictures(out: &Path, records: &[TrialRecord]) -> Vec<Option<TrialPictures>> {
+    records
         .par_iter()
-        .zip(records)
-        .map(|(t, r)| {
-            let t = t.as_ref()?;
+        .map(|r| {
+            let t = logged_trial(out, r)?;
             let frames = t.key_frames();
             let (w, h) = STRIP_FRAME;
             Some(TrialPictures {
-                strip: crate::render::strip_with_comparison(t, &frames, w, h),
+                strip_png: crate::render::strip_with_comparison(&t, &frames, w, h).png(),
                 frames: frames.into_iter().map(|k| k.name).collect(),
                 events: t.events().to_vec(),
                 contacts: t
@@ -307,7 +305,7 @@ pub fn report_html(
                     "<img class=\"strip\" alt=\"key frames of {}: {} and the contact comparison\" src=\"{}\">",
                     esc(&r.plan.id),
                     esc(&p.frames.join(", ")),
-                    data_uri("image/png", &p.strip.png())
+                    data_uri("image/png", &p.strip_png)
                 );
                 let _ = writeln!(s, "<p class=\"muted\">Frames: {}, then the contacts and VFs in the object frame (green robot, magenta human). Log: <code>{}</code>; <code>graspmap render {} --frames all --comparison --out trial.png</code> draws it larger.</p>", esc(&p.frames.join(", ")), esc(&p.log), esc(&p.log));
                 let _ = write!(s, "<p>Events: ");

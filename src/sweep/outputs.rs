@@ -22,15 +22,18 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     )?;
     let svg = super::report::errors_svg(&rows)?;
     write_atomic(&out.join("errors.svg"), svg.as_bytes())?;
-    // Pictures come from the logs, each read once; a log that cannot be drawn costs its
-    // picture, not the report.
-    let trials = super::html::logged_trials(out, records);
-    let perfect: Vec<(&TrialRecord, Option<&crate::render::LoggedTrial>)> = records
+    // Pictures come from the logs; a log that cannot be drawn costs its picture, not the
+    // report. Only the perfect-data trials' logs (the figure's) are held decoded at once.
+    let perfect_records: Vec<&TrialRecord> = records
         .iter()
-        .zip(&trials)
-        .filter(|(r, _)| r.plan.condition == "none" && r.plan.repeat == 0)
-        .filter(|(r, _)| out.join(super::html::log_of(r)).is_file())
-        .map(|(r, t)| (r, t.as_ref()))
+        .filter(|r| r.plan.condition == "none" && r.plan.repeat == 0)
+        .filter(|r| out.join(super::html::log_of(r)).is_file())
+        .collect();
+    let perfect_logs = super::html::logged_trials(out, &perfect_records);
+    let perfect: Vec<(&TrialRecord, Option<&crate::render::LoggedTrial>)> = perfect_records
+        .iter()
+        .zip(&perfect_logs)
+        .map(|(r, t)| (*r, t.as_ref()))
         .collect();
     let figure = if perfect.is_empty() {
         None
@@ -59,7 +62,8 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     };
     let md = super::report::report_md(spec, &rows, records, figure.is_some());
     write_atomic(&out.join("report.md"), md.as_bytes())?;
-    let pictures = super::html::trial_pictures(&trials, records);
+    drop(perfect_logs);
+    let pictures = super::html::trial_pictures(out, records);
     let html = super::html::report_html(
         spec,
         &rows,
