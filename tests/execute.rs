@@ -436,3 +436,45 @@ fn fixture_contacts_and_peak_forces_are_recorded() {
     }
     assert!(b.fixture_contacts.iter().all(|c| c.body != "object"));
 }
+
+/// A line contact's patch is centred on where the link touches (its manifold points within
+/// `EXTENT_M`), not on the end that carried the load in the last step: a palm on a can carries
+/// it at one end or the other depending on a sub-millimetre tilt (docs/convergence.md).
+#[test]
+fn a_line_contact_patch_is_centred_whichever_end_carries_the_load() {
+    use graspmap::execute::trial::{contact_set, EXTENT_M};
+    use graspmap::sim::contacts::HandContact;
+    let hand = load_hand("barrett");
+    let at = |z: f32, force_n: f32| HandContact {
+        link: "palm_pad".into(),
+        finger: "palm".into(),
+        point: [-0.033, 0.0, z],
+        normal: [1.0, 0.0, 0.0],
+        force_n,
+        depth_m: 0.0005,
+        pad: None,
+        body: "object".into(),
+    };
+    let identity = graspmap::math::Pose::IDENTITY;
+    let centre_z = |contacts: &[HandContact], extent: &[(String, [f32; 3])]| {
+        let cs = contact_set(&hand, contacts, extent, identity, false);
+        assert_eq!(cs.fingers.len(), 1);
+        assert_eq!(cs.fingers[0].contacts.len(), 1, "one patch for the link");
+        cs.fingers[0].contacts[0].position[2]
+    };
+    // The load sits at the top end (z = 102 mm); the bottom end (25 mm) touches with no force.
+    let loaded = [at(0.102, 80.0), at(0.025, 0.0)];
+    let ends: Vec<(String, [f32; 3])> = loaded.iter().map(|c| (c.link.clone(), c.point)).collect();
+    assert!(EXTENT_M > 0.0);
+    let with_extent = centre_z(&loaded, &ends);
+    assert!(
+        (with_extent - 0.0635).abs() < 1e-4,
+        "the middle of the line: {with_extent}"
+    );
+    // The same touch with the load at the other end gives the same patch.
+    let other = [at(0.102, 0.0), at(0.025, 80.0)];
+    assert!((centre_z(&other, &ends) - with_extent).abs() < 1e-6);
+    // Without the extent, the loaded points alone: the patch jumps to the loaded end.
+    let alone = centre_z(&loaded, &[]);
+    assert!((alone - 0.102).abs() < 1e-4, "{alone}");
+}
