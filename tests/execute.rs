@@ -438,11 +438,11 @@ fn fixture_contacts_and_peak_forces_are_recorded() {
 }
 
 /// A line contact's patch is centred on where the link touches (its manifold points within
-/// `EXTENT_M`), not on the end that carried the load in the last step: a palm on a can carries
+/// `graspmap::execute::trial::EXTENT_M`), not on the end that carried the load in the last step: a palm on a can carries
 /// it at one end or the other depending on a sub-millimetre tilt (docs/convergence.md).
 #[test]
 fn a_line_contact_patch_is_centred_whichever_end_carries_the_load() {
-    use graspmap::execute::trial::{contact_set, EXTENT_M};
+    use graspmap::execute::trial::contact_set;
     use graspmap::sim::contacts::HandContact;
     let hand = load_hand("barrett");
     let at = |z: f32, force_n: f32| HandContact {
@@ -465,7 +465,6 @@ fn a_line_contact_patch_is_centred_whichever_end_carries_the_load() {
     // The load sits at the top end (z = 102 mm); the bottom end (25 mm) touches with no force.
     let loaded = [at(0.102, 80.0), at(0.025, 0.0)];
     let ends: Vec<(String, [f32; 3])> = loaded.iter().map(|c| (c.link.clone(), c.point)).collect();
-    assert!(EXTENT_M > 0.0);
     let with_extent = centre_z(&loaded, &ends);
     assert!(
         (with_extent - 0.0635).abs() < 1e-4,
