@@ -41,6 +41,7 @@ fn main() {
                     // only if its outcome survives halving dt.
                     let mut score = 0;
                     let mut fingers = Vec::new();
+                    let mut worst_shove = 0.0f32;
                     for div in [1.0, 2.0] {
                         let sim = SimParams {
                             dt: sim.dt / div,
@@ -58,6 +59,7 @@ fn main() {
                         let f = t.fingers_in_contact();
                         let held = t.hold.as_ref().map(|h| h.held).unwrap_or(false);
                         let shove = t.physics.object_displacement_close_m;
+                        worst_shove = worst_shove.max(shove);
                         // Nothing may sink more than 2 mm into anything (issue «Physically
                         // faithful grasps»): a finger through a thin disc is no grasp.
                         let deep = t.physics.max_penetration_m.values().any(|&d| d > 0.002);
@@ -72,7 +74,14 @@ fn main() {
                             score -= 3;
                         }
                     }
-                    results.push((score, base[0] + x, base[1] + y, base[2] + z, fingers));
+                    results.push((
+                        score,
+                        base[0] + x,
+                        base[1] + y,
+                        base[2] + z,
+                        fingers,
+                        worst_shove,
+                    ));
                 }
             }
         }
@@ -80,8 +89,13 @@ fn main() {
     results.sort_by_key(|r| std::cmp::Reverse(r.0));
     for r in results.iter().take(12) {
         println!(
-            "score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}",
-            r.0, r.1, r.2, r.3, r.4
+            "score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}  shove {:.1} mm",
+            r.0,
+            r.1,
+            r.2,
+            r.3,
+            r.4,
+            r.5 * 1e3
         );
     }
 }
