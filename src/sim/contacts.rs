@@ -91,6 +91,38 @@ fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
         .and_then(|c| ColliderTag::decode(c.user_data))
 }
 
+/// A contact pair seen from the hand: its link, what it touches, which collider is the hand's
+/// and that collider's pose.
+struct HandSide {
+    link: LinkId,
+    other: ColliderTag,
+    hand_is_1: bool,
+    cpose: Pose3,
+}
+
+fn hand_side(
+    w: &SimWorld,
+    pair: &ContactPair,
+    other_ok: impl Fn(ColliderTag) -> bool,
+) -> Option<HandSide> {
+    let (link, other, hand_is_1) = match (tag(w, pair.collider1), tag(w, pair.collider2)) {
+        (Some(ColliderTag::Hand(l)), Some(o)) if other_ok(o) => (l, o, true),
+        (Some(o), Some(ColliderTag::Hand(l))) if other_ok(o) => (l, o, false),
+        _ => return None,
+    };
+    let hand_col = if hand_is_1 {
+        pair.collider1
+    } else {
+        pair.collider2
+    };
+    Some(HandSide {
+        link,
+        other,
+        hand_is_1,
+        cpose: *w.pw.colliders[hand_col].position(),
+    })
+}
+
 /// All current hand–object contacts with their forces.
 pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
     contacts_where(hand, w, |t| t == ColliderTag::Object)
@@ -108,18 +140,15 @@ pub fn hand_object_points_within(
 ) -> Vec<(String, [f32; 3])> {
     let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
-        let (t1, t2) = (tag(w, pair.collider1), tag(w, pair.collider2));
-        let (link, hand_is_1) = match (t1, t2) {
-            (Some(ColliderTag::Hand(l)), Some(ColliderTag::Object)) => (l, true),
-            (Some(ColliderTag::Object), Some(ColliderTag::Hand(l))) => (l, false),
-            _ => continue,
+        let Some(HandSide {
+            link,
+            hand_is_1,
+            cpose,
+            ..
+        }) = hand_side(w, pair, |t| t == ColliderTag::Object)
+        else {
+            continue;
         };
-        let hand_col = if hand_is_1 {
-            pair.collider1
-        } else {
-            pair.collider2
-        };
-        let cpose = *w.pw.colliders[hand_col].position();
         for m in pair.manifolds() {
             for p in m.points.iter().filter(|p| p.dist <= within_m) {
                 let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
@@ -152,18 +181,15 @@ fn contacts_where(
     let dt = w.pw.integration_parameters.dt;
     let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
-        let (t1, t2) = (tag(w, pair.collider1), tag(w, pair.collider2));
-        let (link, other, hand_is_1) = match (t1, t2) {
-            (Some(ColliderTag::Hand(l)), Some(o)) if other_ok(o) => (l, o, true),
-            (Some(o), Some(ColliderTag::Hand(l))) if other_ok(o) => (l, o, false),
-            _ => continue,
+        let Some(HandSide {
+            link,
+            other,
+            hand_is_1,
+            cpose,
+        }) = hand_side(w, pair, &other_ok)
+        else {
+            continue;
         };
-        let hand_col = if hand_is_1 {
-            pair.collider1
-        } else {
-            pair.collider2
-        };
-        let cpose = *w.pw.colliders[hand_col].position();
         let pad = hand.pads.iter().position(|p| p.link == link);
         let mut points = Vec::new();
         let mut depth: Option<f32> = None;
