@@ -63,7 +63,8 @@ pub struct ControllerParams {
     pub lift_speed_m_s: f32,
     /// Hold test: dwell at the top before measuring, s (default: 0.3).
     pub hold_s: f32,
-    /// Record a trace sample every this many steps (default: 4).
+    /// Record a trace sample every this many steps (default: 8, i.e. 60 Hz at dt 1/480 s: the
+    /// rate the logs had at 1/240 s; the log is ~10 % of a trial's wall time at 120 Hz).
     pub trace_every: usize,
     /// Guarded move: an approach stops when the wrist force departs from its value at the
     /// start (the hand's weight) by more than this, N (default: 30; the arm's limit is 150).
@@ -87,7 +88,7 @@ impl Default for ControllerParams {
             lift_m: 0.10,
             lift_speed_m_s: 0.10,
             hold_s: 0.3,
-            trace_every: 4,
+            trace_every: 8,
             wrist_guard_n: 30.0,
             accel_s: 0.1,
         }
