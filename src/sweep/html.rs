@@ -83,27 +83,39 @@ pub fn log_of(r: &TrialRecord) -> String {
 
 /// Draws the key-frame strip of every trial that has a log in `out/logs/` (in parallel; each
 /// picture depends only on its log). Each log is decoded, drawn and dropped in turn, so memory
-/// holds the PNGs, not the logs: a sweep's report costs ~20 KB per trial, not ~2 MB.
-pub fn trial_pictures(out: &Path, records: &[TrialRecord]) -> Vec<Option<TrialPictures>> {
+/// holds the PNGs, not the logs: a sweep's report costs ~20 KB per trial, not ~2 MB. `decoded`
+/// holds logs the caller already read (by trial id; `None` = unreadable, already reported):
+/// those are not read again.
+pub fn trial_pictures(
+    out: &Path,
+    records: &[TrialRecord],
+    decoded: &[(&TrialRecord, Option<&LoggedTrial>)],
+) -> Vec<Option<TrialPictures>> {
     records
         .par_iter()
-        .map(|r| {
-            let t = logged_trial(out, r)?;
-            let frames = t.key_frames();
-            let (w, h) = STRIP_FRAME;
-            Some(TrialPictures {
-                strip_png: crate::render::strip_with_comparison(&t, &frames, w, h).png(),
-                frames: frames.into_iter().map(|k| k.name).collect(),
-                events: t.events().to_vec(),
-                contacts: t
-                    .contacts()
-                    .iter()
-                    .map(|c| (c.finger.clone(), c.link.clone(), c.force_n))
-                    .collect(),
-                log: log_of(r),
-            })
-        })
+        .map(
+            |r| match decoded.iter().find(|(d, _)| d.plan.id == r.plan.id) {
+                Some((_, t)) => t.map(|t| pictures_of(t, r)),
+                None => logged_trial(out, r).map(|t| pictures_of(&t, r)),
+            },
+        )
         .collect()
+}
+
+fn pictures_of(t: &LoggedTrial, r: &TrialRecord) -> TrialPictures {
+    let frames = t.key_frames();
+    let (w, h) = STRIP_FRAME;
+    TrialPictures {
+        strip_png: crate::render::strip_with_comparison(t, &frames, w, h).png(),
+        frames: frames.into_iter().map(|k| k.name).collect(),
+        events: t.events().to_vec(),
+        contacts: t
+            .contacts()
+            .iter()
+            .map(|c| (c.finger.clone(), c.link.clone(), c.force_n))
+            .collect(),
+        log: log_of(r),
+    }
 }
 
 const STYLE: &str =

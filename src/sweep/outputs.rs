@@ -22,8 +22,9 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     )?;
     let svg = super::report::errors_svg(&rows)?;
     write_atomic(&out.join("errors.svg"), svg.as_bytes())?;
-    // Pictures come from the logs; a log that cannot be drawn costs its picture, not the
-    // report. Only the perfect-data trials' logs (the figure's) are held decoded at once.
+    // Pictures come from the logs, each read once; a log that cannot be drawn costs its
+    // picture, not the report. Only the perfect-data trials' logs (the figure's, reused for
+    // their strips) are held decoded at once.
     let perfect_records: Vec<&TrialRecord> = records
         .iter()
         .filter(|r| r.plan.condition == "none" && r.plan.repeat == 0)
@@ -62,8 +63,8 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     };
     let md = super::report::report_md(spec, &rows, records, figure.is_some());
     write_atomic(&out.join("report.md"), md.as_bytes())?;
+    let pictures = super::html::trial_pictures(out, records, &perfect);
     drop(perfect_logs);
-    let pictures = super::html::trial_pictures(out, records);
     let html = super::html::report_html(
         spec,
         &rows,
