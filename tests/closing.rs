@@ -436,3 +436,80 @@ fn far_hand_hand_contacts_are_dropped_before_the_solver() {
         "without the hook the solver carries them: {solver_all} vs {solver}"
     );
 }
+
+/// graspmap's vendored rapier3d assembles each link's share of the joint-space mass matrix over
+/// the link's ancestor DoFs only (vendor/README.md). That must be exact: the matrix Rapier
+/// factorises equals, bit for bit, the dense assembly it replaced (`quadform` over every
+/// column, link by link, plus armature), for every shipped hand at a non-trivial pose.
+#[test]
+fn multibody_mass_matrix_is_the_dense_assembly_bit_for_bit() {
+    use rapier3d::na::{DMatrix, Matrix6, LU};
+    use rapier3d::utils::{mat_to_na, AngularInertiaOps};
+    let params = SimParams::default();
+    for (hand_name, pre_name) in [
+        ("barrett", "wrap"),
+        ("karlsruhe", "power"),
+        ("human", "large_diameter"),
+    ] {
+        let hand = load_hand(hand_name);
+        let pre = hand.preshape(pre_name).unwrap();
+        let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+        let table = vec![(object("table"), far)];
+        // Tilted, so no Jacobian entry is zero by symmetry.
+        let base = Pose::from_parts(
+            Vec3::new(0.0, 0.0, 0.5),
+            graspmap::math::Quat::from_euler(glam::EulerRot::XYZ, 0.3, -0.2, 0.7),
+        );
+        let mut w = SimWorld::build(
+            &hand,
+            base,
+            &hand.tree.expand(&pre.open),
+            &object("small_block"),
+            far,
+            &table,
+            &params,
+        )
+        .unwrap();
+        hold_open(&hand, &mut w, pre);
+        for _ in 0..20 {
+            w.drive_wrist(base);
+            w.step();
+        }
+        let h = w.hand.joint.iter().flatten().next().copied().unwrap();
+        let pw = &mut w.pw;
+        let (mb, _) = pw.multibody_joints.get_mut(h).unwrap();
+        // Re-assembles the mass matrix at dt = 0 at the current pose (no damping terms).
+        let _ = mb.dof_inverse_inertia(&pw.bodies);
+        let n = mb.ndofs();
+        let mut dense = DMatrix::<f32>::zeros(n, n);
+        for i in 0..mb.num_links() {
+            let rb = &pw.bodies[mb.link(i).unwrap().rigid_body_handle()];
+            let mp = rb.mass_properties();
+            let (m, inertia) = (
+                mp.effective_mass(),
+                mat_to_na(mp.effective_angular_inertia().into_matrix()),
+            );
+            let mut mid = Matrix6::<f32>::zeros();
+            (mid[(0, 0)], mid[(1, 1)], mid[(2, 2)]) = (m.x, m.y, m.z);
+            mid.fixed_view_mut::<3, 3>(3, 3).copy_from(&inertia);
+            dense.quadform(1.0, &mid, mb.body_jacobian(i), 1.0);
+        }
+        for i in 0..n {
+            let diag = mb.damping()[i] * 0.0 + mb.armature()[i];
+            dense[(i, i)] += diag;
+        }
+        let off_block = dense.iter().filter(|v| **v == 0.0).count();
+        assert!(
+            off_block > 0,
+            "{hand_name}: the mass matrix has no structurally zero entry, nothing to skip"
+        );
+        let want = LU::new(dense);
+        let got = mb.inv_augmented_mass();
+        let bits = |m: &DMatrix<f32>| m.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(got.lu_internal()),
+            bits(want.lu_internal()),
+            "{hand_name}: the factorised mass matrix differs from the dense assembly"
+        );
+    }
+}
