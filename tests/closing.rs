@@ -513,3 +513,51 @@ fn multibody_mass_matrix_is_the_dense_assembly_bit_for_bit() {
         );
     }
 }
+
+/// A finger driven past its joint limit stops at the limit (and one driven inside its limits
+/// moves freely): the vendored Rapier skips the mass-matrix solve only for limits not reached
+/// (vendor/README.md), so a reached limit must still hold.
+#[test]
+fn a_finger_driven_past_its_limit_stops_there() {
+    use rapier3d::prelude::JointAxis;
+    let params = SimParams::default();
+    let hand = load_hand("barrett");
+    let pre = hand.preshape("wrap").unwrap();
+    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+    let base = Pose::from_translation(Vec3::new(0.0, 0.0, 0.5));
+    let mut w = SimWorld::build(
+        &hand,
+        base,
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        far,
+        &[(object("table"), far)],
+        &params,
+    )
+    .unwrap();
+    hold_open(&hand, &mut w, pre);
+    let j = hand.tree.joint("f3_j2").unwrap();
+    let lim = hand.tree.joint_ref(j).limit.unwrap();
+    // Drive f3_j2 0.6 rad past its upper limit with the motor's full torque.
+    w.with_joint(j, |g| {
+        g.set_motor(JointAxis::AngX, lim.upper + 0.6, 0.0, 50.0, 2.0);
+    })
+    .unwrap();
+    let mut peak = f32::MIN;
+    for _ in 0..(1.0 / params.dt) as usize {
+        w.drive_wrist(base);
+        w.step();
+        peak = peak.max(w.joint_position(j));
+    }
+    let q = w.joint_position(j);
+    assert!(
+        peak <= lim.upper + 0.01,
+        "f3_j2 went {:.3} rad past its limit",
+        peak - lim.upper
+    );
+    assert!(
+        q >= lim.upper - 0.02,
+        "f3_j2 stopped at {q:.3}, short of its limit {:.3}",
+        lim.upper
+    );
+}
