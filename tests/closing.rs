@@ -14,6 +14,29 @@ fn object(name: &str) -> ObjectModel {
     ObjectModel::load(&repo().join("objects").join(format!("{name}.urdf"))).unwrap()
 }
 
+/// The hand at `base` holding `pre` open, with the object and the table 5 m away: nothing to
+/// touch.
+fn in_free_space(
+    hand: &graspmap::model::HandModel,
+    pre: &graspmap::model::hand::Preshape,
+    base: Pose,
+    params: &SimParams,
+) -> SimWorld {
+    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+    let mut w = SimWorld::build(
+        hand,
+        base,
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        far,
+        &[(object("table"), far)],
+        params,
+    )
+    .unwrap();
+    hold_open(hand, &mut w, pre);
+    w
+}
+
 /// The `close` demo: hand beside the can on the table, 2 mm gap.
 fn close_on_can(
     hand: &graspmap::model::HandModel,
@@ -301,23 +324,12 @@ fn the_arm_carries_the_hand_and_its_wrist_sensor_reads_the_weight() {
         ("karlsruhe", 1.57),
     ] {
         let hand = load_hand(hand_name);
-        let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
         let base = Pose::from_parts(
             Vec3::new(0.0, 0.0, 0.5),
             graspmap::math::Quat::from_rotation_y(tilt),
         );
         let pre = hand.preshapes.values().next().unwrap();
-        let mut w = SimWorld::build(
-            &hand,
-            base,
-            &hand.tree.expand(&pre.open),
-            &object("small_block"),
-            far,
-            &[(object("table"), far)],
-            &params,
-        )
-        .unwrap();
-        hold_open(&hand, &mut w, pre);
+        let mut w = in_free_space(&hand, pre, base, &params);
         for _ in 0..240 {
             w.drive_wrist(base);
             w.step();
@@ -349,6 +361,7 @@ fn the_arm_carries_the_hand_and_its_wrist_sensor_reads_the_weight() {
             object("table"),
             Pose::from_translation(Vec3::new(0.0, 0.0, 0.40)),
         )];
+        let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
         let mut w = SimWorld::build(
             &hand,
             base,
@@ -453,24 +466,12 @@ fn multibody_mass_matrix_is_the_dense_assembly_bit_for_bit() {
     ] {
         let hand = load_hand(hand_name);
         let pre = hand.preshape(pre_name).unwrap();
-        let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
-        let table = vec![(object("table"), far)];
         // Tilted, so no Jacobian entry is zero by symmetry.
         let base = Pose::from_parts(
             Vec3::new(0.0, 0.0, 0.5),
             graspmap::math::Quat::from_euler(glam::EulerRot::XYZ, 0.3, -0.2, 0.7),
         );
-        let mut w = SimWorld::build(
-            &hand,
-            base,
-            &hand.tree.expand(&pre.open),
-            &object("small_block"),
-            far,
-            &table,
-            &params,
-        )
-        .unwrap();
-        hold_open(&hand, &mut w, pre);
+        let mut w = in_free_space(&hand, pre, base, &params);
         for _ in 0..20 {
             w.drive_wrist(base);
             w.step();
@@ -523,19 +524,8 @@ fn a_finger_driven_past_its_limit_stops_there() {
     let params = SimParams::default();
     let hand = load_hand("barrett");
     let pre = hand.preshape("wrap").unwrap();
-    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
     let base = Pose::from_translation(Vec3::new(0.0, 0.0, 0.5));
-    let mut w = SimWorld::build(
-        &hand,
-        base,
-        &hand.tree.expand(&pre.open),
-        &object("small_block"),
-        far,
-        &[(object("table"), far)],
-        &params,
-    )
-    .unwrap();
-    hold_open(&hand, &mut w, pre);
+    let mut w = in_free_space(&hand, pre, base, &params);
     let j = hand.tree.joint("f3_j2").unwrap();
     let lim = hand.tree.joint_ref(j).limit.unwrap();
     // Drive f3_j2 0.6 rad past its upper limit with the motor's full torque.
