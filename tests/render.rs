@@ -182,12 +182,67 @@ fn key_frames_follow_the_events_and_renders_are_byte_identical() {
     );
 }
 
+const PICTURES_SWEEP: &str = r#"{"version": 1, "name": "pictures", "hands": ["barrett", "karlsruhe"], "scenes": ["large_diameter", "power_sphere"], "rho_m": [0.05], "directions": 1, "seed": 5}"#;
+
 fn small_sweep(test: &str, logs: bool) -> PathBuf {
     let d = setup(test);
-    let text = r#"{"version": 1, "name": "pictures", "hands": ["barrett", "karlsruhe"], "scenes": ["large_diameter", "power_sphere"], "rho_m": [0.05], "directions": 1, "seed": 5}"#;
     let out = d.join("out");
-    run_small_sweep(text, &out, logs);
+    run_small_sweep(PICTURES_SWEEP, &out, logs);
     out
+}
+
+/// A large sweep's report.html links its trial strips as `strips/*.png` files (so neither the
+/// page nor the memory that writes it grows by ~20 KB of inlined PNG per trial); here the
+/// threshold is set to 0 to see it on 8 trials: every strip a PNG file, linked, none inlined,
+/// and the same pixels as the inlined strips of the self-contained report.
+#[test]
+fn past_the_inline_limit_the_report_links_strip_files() {
+    let out = small_sweep("report_strips", true);
+    let inline = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(!out.join("strips").exists(), "8 trials: strips inlined");
+    let spec = graspmap::sweep::SweepSpec::parse(PICTURES_SWEEP, Path::new("test.json")).unwrap();
+    let mut records: Vec<graspmap::trial::TrialRecord> = std::fs::read_dir(out.join("trials"))
+        .unwrap()
+        .map(|e| serde_json::from_slice(&std::fs::read(e.unwrap().path()).unwrap()).unwrap())
+        .collect();
+    records.sort_by_key(|r| r.plan.index);
+    graspmap::sweep::outputs::write_report_with(&out, &spec, &records, 0).unwrap();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let linked: Vec<&str> = html
+        .split("<img class=\"strip\"")
+        .skip(1)
+        .map(|t| {
+            let t = &t[t.find("src=\"").unwrap() + 5..];
+            &t[..t.find('"').unwrap()]
+        })
+        .collect();
+    assert_eq!(linked.len(), records.len());
+    let inlined: Vec<&str> = inline
+        .split("<img class=\"strip\"")
+        .skip(1)
+        .map(|t| {
+            let t = &t[t.find("base64,").unwrap() + 7..];
+            &t[..t.find('"').unwrap()]
+        })
+        .collect();
+    for ((src, r), b64) in linked.iter().zip(&records).zip(&inlined) {
+        let stem = graspmap::trial::TrialRecord::file_stem(&r.plan.id);
+        assert_eq!(*src, format!("strips/{stem}.png"), "{}", r.plan.id);
+        let png = std::fs::read(out.join(src)).unwrap();
+        use base64::Engine;
+        let want = base64::engine::general_purpose::STANDARD
+            .decode(b64)
+            .unwrap();
+        assert!(png == want, "{src}: not the inlined strip's bytes");
+        assert!(image::load_from_memory(&png).is_ok(), "{src}: not a PNG");
+    }
+    // Nothing else of the page changed: it shrank by exactly the inlined strips.
+    let inlined_bytes: usize = inlined
+        .iter()
+        .map(|b| "data:image/png;base64,".len() + b.len())
+        .sum();
+    let linked_bytes: usize = linked.iter().map(|s| s.len()).sum();
+    assert_eq!(inline.len() - html.len(), inlined_bytes - linked_bytes);
 }
 
 #[test]

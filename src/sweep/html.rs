@@ -39,11 +39,23 @@ fn data_uri(mime: &str, bytes: &[u8]) -> String {
     )
 }
 
+/// Sweeps of more trials than this write their trial strips as `strips/*.png` beside
+/// report.html instead of inlining them (~20 KB a trial: 17 MB of HTML, held in memory while it
+/// is written, at 840 trials).
+pub const INLINE_STRIPS_MAX: usize = 500;
+
+/// Where a trial's strip is: inline PNG bytes, or a file of the sweep folder.
+pub enum Strip {
+    /// PNG-encoded (a decoded strip is ~0.35 MB, its PNG ~20 KB).
+    Inline(Vec<u8>),
+    /// Path relative to the sweep folder (`strips/<trial>.png`).
+    File(String),
+}
+
 /// What the report shows of one trial's log (absent when the sweep ran without logs).
 pub struct TrialPictures {
-    /// Key-frame strip (start, first touch, replans, closed, lifted) and the contact comparison,
-    /// PNG-encoded when drawn (a decoded strip is ~0.35 MB, its PNG ~20 KB).
-    pub strip_png: Vec<u8>,
+    /// Key-frame strip (start, first touch, replans, closed, lifted) and the contact comparison.
+    pub strip: Strip,
     /// Names of the strip's frames, in order.
     pub frames: Vec<String>,
     /// Event timeline: (t, kind).
@@ -85,28 +97,51 @@ pub fn log_of(r: &TrialRecord) -> String {
 /// picture depends only on its log). Each log is decoded, drawn and dropped in turn, so memory
 /// holds the PNGs, not the logs: a sweep's report costs ~20 KB per trial, not ~2 MB. `decoded`
 /// holds logs the caller already read (by trial id; `None` = unreadable, already reported):
-/// those are not read again.
+/// those are not read again. With `to_files`, each strip is written to `out/strips/` as it is
+/// drawn and only its path kept (memory then holds no pictures at all); a strip that cannot
+/// be written is reported on stderr and left out.
 pub fn trial_pictures(
     out: &Path,
     records: &[TrialRecord],
     decoded: &[(&TrialRecord, Option<&LoggedTrial>)],
+    to_files: bool,
 ) -> Vec<Option<TrialPictures>> {
+    let dir = out.join("strips");
+    if to_files {
+        if let Err(e) = std::fs::create_dir_all(&dir) {
+            eprintln!("warning: report.html: no pictures: {}: {e}", dir.display());
+            return records.iter().map(|_| None).collect();
+        }
+    }
+    let dir = to_files.then_some(dir.as_path());
     records
         .par_iter()
         .map(
             |r| match decoded.iter().find(|(d, _)| d.plan.id == r.plan.id) {
-                Some((_, t)) => t.map(|t| pictures_of(t, r)),
-                None => logged_trial(out, r).map(|t| pictures_of(&t, r)),
+                Some((_, t)) => t.and_then(|t| pictures_of(t, r, dir)),
+                None => logged_trial(out, r).and_then(|t| pictures_of(&t, r, dir)),
             },
         )
         .collect()
 }
 
-fn pictures_of(t: &LoggedTrial, r: &TrialRecord) -> TrialPictures {
+fn pictures_of(t: &LoggedTrial, r: &TrialRecord, dir: Option<&Path>) -> Option<TrialPictures> {
     let frames = t.key_frames();
     let (w, h) = STRIP_FRAME;
-    TrialPictures {
-        strip_png: crate::render::strip_with_comparison(t, &frames, w, h).png(),
+    let png = crate::render::strip_with_comparison(t, &frames, w, h).png();
+    let strip = match dir {
+        None => Strip::Inline(png),
+        Some(dir) => {
+            let name = format!("{}.png", TrialRecord::file_stem(&r.plan.id));
+            if let Err(e) = crate::error::write_atomic(&dir.join(&name), &png) {
+                eprintln!("warning: report.html: no picture of {}: {e}", r.plan.id);
+                return None;
+            }
+            Strip::File(format!("strips/{name}"))
+        }
+    };
+    Some(TrialPictures {
+        strip,
         frames: frames.into_iter().map(|k| k.name).collect(),
         events: t.events().to_vec(),
         contacts: t
@@ -115,7 +150,7 @@ fn pictures_of(t: &LoggedTrial, r: &TrialRecord) -> TrialPictures {
             .map(|c| (c.finger.clone(), c.link.clone(), c.force_n))
             .collect(),
         log: log_of(r),
-    }
+    })
 }
 
 const STYLE: &str =
@@ -317,7 +352,10 @@ pub fn report_html(
                     "<img class=\"strip\" alt=\"key frames of {}: {} and the contact comparison\" src=\"{}\">",
                     esc(&r.plan.id),
                     esc(&p.frames.join(", ")),
-                    data_uri("image/png", &p.strip_png)
+                    match &p.strip {
+                        Strip::Inline(png) => data_uri("image/png", png),
+                        Strip::File(path) => esc(path),
+                    }
                 );
                 let _ = writeln!(s, "<p class=\"muted\">Frames: {}, then the contacts and VFs in the object frame (green robot, magenta human). Log: <code>{}</code>; <code>graspmap render {} --frames all --comparison --out trial.png</code> draws it larger.</p>", esc(&p.frames.join(", ")), esc(&p.log), esc(&p.log));
                 let _ = write!(s, "<p>Events: ");

@@ -7,8 +7,20 @@ use crate::trial::TrialRecord;
 use std::path::Path;
 
 /// Writes `trials.csv`, `summary.json`, `report.md`, `errors.svg` and `report.html` into `out`,
-/// and `fig2.png` when `out/logs/` holds the perfect-data trials' logs.
+/// and `fig2.png` when `out/logs/` holds the perfect-data trials' logs; report.html inlines the
+/// trials' pictures up to [`INLINE_STRIPS_MAX`](super::html::INLINE_STRIPS_MAX) trials, beyond
+/// that it links `strips/*.png`.
 pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Result<()> {
+    write_report_with(out, spec, records, super::html::INLINE_STRIPS_MAX)
+}
+
+/// [`write_report`] with the number of trials up to which report.html inlines its pictures.
+pub fn write_report_with(
+    out: &Path,
+    spec: &SweepSpec,
+    records: &[TrialRecord],
+    inline_strips_max: usize,
+) -> Result<()> {
     let rows = super::report::summarize(records);
     write_atomic(
         &out.join("trials.csv"),
@@ -63,7 +75,8 @@ pub fn write_report(out: &Path, spec: &SweepSpec, records: &[TrialRecord]) -> Re
     };
     let md = super::report::report_md(spec, &rows, records, figure.is_some());
     write_atomic(&out.join("report.md"), md.as_bytes())?;
-    let pictures = super::html::trial_pictures(out, records, &perfect);
+    let to_files = records.len() > inline_strips_max;
+    let pictures = super::html::trial_pictures(out, records, &perfect, to_files);
     drop(perfect_logs);
     let html = super::html::report_html(
         spec,
