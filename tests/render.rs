@@ -208,23 +208,19 @@ fn past_the_inline_limit_the_report_links_strip_files() {
     records.sort_by_key(|r| r.plan.index);
     graspmap::sweep::outputs::write_report_with(&out, &spec, &records, 0).unwrap();
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    let linked: Vec<&str> = html
-        .split("<img class=\"strip\"")
-        .skip(1)
-        .map(|t| {
-            let t = &t[t.find("src=\"").unwrap() + 5..];
-            &t[..t.find('"').unwrap()]
-        })
-        .collect();
+    // What follows `after` in each strip's <img> tag, up to the closing quote.
+    fn strip_srcs<'a>(page: &'a str, after: &str) -> Vec<&'a str> {
+        page.split("<img class=\"strip\"")
+            .skip(1)
+            .map(|t| {
+                let t = &t[t.find(after).unwrap() + after.len()..];
+                &t[..t.find('"').unwrap()]
+            })
+            .collect()
+    }
+    let linked = strip_srcs(&html, "src=\"");
     assert_eq!(linked.len(), records.len());
-    let inlined: Vec<&str> = inline
-        .split("<img class=\"strip\"")
-        .skip(1)
-        .map(|t| {
-            let t = &t[t.find("base64,").unwrap() + 7..];
-            &t[..t.find('"').unwrap()]
-        })
-        .collect();
+    let inlined = strip_srcs(&inline, "base64,");
     for ((src, r), b64) in linked.iter().zip(&records).zip(&inlined) {
         let stem = graspmap::trial::TrialRecord::file_stem(&r.plan.id);
         assert_eq!(*src, format!("strips/{stem}.png"), "{}", r.plan.id);
