@@ -42,6 +42,7 @@ fn main() {
                     let mut score = 0;
                     let mut fingers = Vec::new();
                     let mut worst_shove = 0.0f32;
+                    let mut detail = String::new();
                     for div in [1.0, 2.0] {
                         let sim = SimParams {
                             dt: sim.dt / div,
@@ -63,6 +64,25 @@ fn main() {
                         // Nothing may sink more than 2 mm into anything (issue «Physically
                         // faithful grasps»): a finger through a thin disc is no grasp.
                         let deep = t.physics.max_penetration_m.values().any(|&d| d > 0.002);
+                        let pen: Vec<String> = t
+                            .physics
+                            .max_penetration_m
+                            .iter()
+                            .map(|(b, d)| format!("{b} {:.1}", d * 1e3))
+                            .collect();
+                        let fix = t
+                            .physics
+                            .peak_contact_force_n
+                            .iter()
+                            .filter(|(b, _)| b.as_str() != "object")
+                            .fold(0.0f32, |a, (_, &f)| a.max(f));
+                        detail += &format!(
+                            " | dt/{div}: {} pen [{}] mm shove {:.1} mm fixture {:.0} N",
+                            if held { "held" } else { "NOT held" },
+                            pen.join(", "),
+                            shove * 1e3,
+                            fix
+                        );
                         score -= deep as i32 * 3;
                         // A volar grasp ends on the palm (SPEC §1): no palm, no credit for it.
                         let palm = volar && f.iter().any(|x| x == "palm");
@@ -81,6 +101,7 @@ fn main() {
                         base[2] + z,
                         fingers,
                         worst_shove,
+                        detail,
                     ));
                 }
             }
@@ -89,13 +110,14 @@ fn main() {
     results.sort_by_key(|r| std::cmp::Reverse(r.0));
     for r in results.iter().take(12) {
         println!(
-            "score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}  shove {:.1} mm",
+            "score {:3}  offset [{:.3}, {:.3}, {:.3}]  fingers {:?}  shove {:.1} mm{}",
             r.0,
             r.1,
             r.2,
             r.3,
             r.4,
-            r.5 * 1e3
+            r.5 * 1e3,
+            r.6
         );
     }
 }

@@ -551,3 +551,53 @@ fn a_finger_driven_past_its_limit_stops_there() {
         lim.upper
     );
 }
+
+/// The reported penetration depth is geometric and robust where parry's EPA is not: a Barrett
+/// fingertip pad (a 16 × 34 × 2 mm box) 0.1 mm under the Precision Disc's rim, a configuration
+/// taken from a default-sweep trial, for which EPA reported 25.8 mm. The reference is the
+/// Minkowski-difference support minimised over 20 000 directions (an independent upper bound
+/// that converges on the true depth).
+#[test]
+fn penetration_depth_near_a_cylinder_rim_is_the_geometric_one() {
+    use graspmap::math::Quat;
+    use rapier3d::prelude::ColliderBuilder;
+    let disc = ColliderBuilder::cylinder(0.0075, 0.045)
+        .position(Pose::from_parts(
+            Vec3::new(-0.000_791_658_7, -0.001_689_917_9, 0.058_022_313),
+            Quat::from_xyzw(0.715_538_26, -0.008_269_873, 0.002_128_596_4, 0.698_521_4).normalize(),
+        ))
+        .build();
+    let pad = ColliderBuilder::cuboid(0.008, 0.017, 0.001)
+        .position(Pose::from_parts(
+            Vec3::new(0.041_275_382, -0.001_424_344_3, 0.046_892_1),
+            Quat::from_xyzw(-0.060_816_392, -0.165_413_92, 0.903_548_36, 0.390_560_4).normalize(),
+        ))
+        .build();
+    let sa = disc.shape().as_support_map().unwrap();
+    let sb = pad.shape().as_support_map().unwrap();
+    let mut reference = f32::INFINITY;
+    let n_dirs = 20_000;
+    for i in 0..n_dirs {
+        // Fibonacci sphere.
+        let z = 1.0 - 2.0 * (i as f32 + 0.5) / n_dirs as f32;
+        let r = (1.0 - z * z).sqrt();
+        let phi = i as f32 * 2.399_963_2;
+        let n = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+        let h = sa.support_point(disc.position(), n).dot(n)
+            - sb.support_point(pad.position(), -n).dot(n);
+        reference = reference.min(h);
+    }
+    assert!(
+        (0.0..0.001).contains(&reference),
+        "the pad is just under the rim: {reference}"
+    );
+    for (a, b) in [(&disc, &pad), (&pad, &disc)] {
+        let d = graspmap::sim::world::collider_penetration(a, b);
+        assert!(
+            (d - reference).abs() < 2e-4,
+            "depth {:.2} mm, geometry says {:.2} mm",
+            d * 1e3,
+            reference * 1e3
+        );
+    }
+}

@@ -556,11 +556,72 @@ impl SimWorld {
 
 /// Geometric penetration depth of two colliders at their current poses, m (0 when apart).
 pub fn collider_penetration(a: &Collider, b: &Collider) -> f32 {
-    rapier3d::parry::query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
+    collider_penetration_along(a, b, &[])
+}
+
+/// Penetration depth of two colliders, m (> 0: overlapping), from their geometry at the current
+/// poses; `normals` are further candidate directions (a contact manifold's normals).
+///
+/// parry's EPA can overstate a depth by tens of millimetres near a cylinder's rim (measured: a
+/// Barrett fingertip pad 1–2 mm under the Precision Disc's edge reported 27 mm for single steps).
+/// For convex shapes every direction n bounds the depth from above by the overlap of their
+/// extents along n (the Minkowski difference's support, `h_A(n) + h_B(-n)`), and the bound is
+/// the depth itself along the right n. So the depth is the smallest such overlap, searched on
+/// the unit sphere from the best of EPA's normal, the given normals and both shapes' axes:
+/// never more than EPA's own direction gives, and the true depth wherever that search reaches
+/// the minimising direction. Shapes without a support map keep EPA's figure.
+pub fn collider_penetration_along(a: &Collider, b: &Collider, normals: &[Vec3]) -> f32 {
+    use rapier3d::parry::query;
+    let Some(c) = query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
         .ok()
         .flatten()
-        .map(|c| (-c.dist).max(0.0))
-        .unwrap_or(0.0)
+    else {
+        return 0.0;
+    };
+    if c.dist >= 0.0 {
+        return 0.0;
+    }
+    let (Some(sa), Some(sb)) = (a.shape().as_support_map(), b.shape().as_support_map()) else {
+        return -c.dist;
+    };
+    let (pa, pb) = (a.position(), b.position());
+    let overlap = |n: Vec3| -> f32 {
+        let n = n.normalize_or_zero();
+        if n == Vec3::ZERO {
+            return f32::INFINITY;
+        }
+        sa.support_point(pa, n).dot(n) - sb.support_point(pb, -n).dot(n)
+    };
+    let mut best = (overlap(c.normal1), c.normal1);
+    let axes = [pa.rotation, pb.rotation]
+        .into_iter()
+        .flat_map(|r| [Vec3::X, Vec3::Y, Vec3::Z].map(|a| r * a));
+    for n in normals.iter().copied().chain(axes.flat_map(|n| [n, -n])) {
+        let h = overlap(n);
+        if h < best.0 {
+            best = (h, n.normalize_or_zero());
+        }
+    }
+    // Descend from the best candidate (a pattern search on the unit sphere): near a rim the
+    // minimising direction lies between the candidates.
+    let mut step = 0.2f32;
+    while step > 1e-3 && best.0 > 0.0 {
+        let (t1, t2) = best.1.any_orthonormal_pair();
+        let better = [t1, -t1, t2, -t2]
+            .into_iter()
+            .map(|t| {
+                let n = (best.1 + t * step).normalize();
+                (overlap(n), n)
+            })
+            .filter(|c| c.0 < best.0)
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        match better {
+            Some(c) => best = c,
+            None => step *= 0.5,
+        }
+    }
+    let depth = best.0;
+    depth.max(0.0)
 }
 
 fn axis_index(j: &GenericJoint) -> usize {
