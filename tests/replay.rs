@@ -39,6 +39,23 @@ fn small_sweep_logs(test: &str) -> Vec<PathBuf> {
     logs
 }
 
+/// Byte range of the first chunk's (compressed) records in an MCAP file: top-level records are
+/// opcode u8 + length u64 LE; a chunk's body starts with start/end time, uncompressed size
+/// (u64 each), CRC (u32), compression (u32 length + bytes) and the records' length (u64).
+fn first_chunk_records(b: &[u8]) -> (usize, usize) {
+    let mut i = 8;
+    while i + 9 <= b.len() {
+        let len = u64::from_le_bytes(b[i + 1..i + 9].try_into().unwrap()) as usize;
+        if b[i] == 0x06 {
+            let body = i + 9;
+            let clen = u32::from_le_bytes(b[body + 28..body + 32].try_into().unwrap()) as usize;
+            return (body + 32 + clen + 8, body + len);
+        }
+        i += 9 + len;
+    }
+    panic!("no chunk");
+}
+
 /// The perfect-data Small Diameter log (its hand closes on the handle, so it has contacts).
 fn with_contacts(logs: &[PathBuf]) -> &PathBuf {
     logs.iter()
@@ -233,6 +250,24 @@ fn broken_and_foreign_files_are_clear_errors() {
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     let e = read_log(&cut).unwrap_err().to_string();
     assert!(e.contains("truncated.mcap"), "{e}");
+    // A flipped bit anywhere in a chunk's compressed records is a clear error, never an abort:
+    // before the chunks were checked first, one such flip decompressed to a record length of
+    // 3.2e18 bytes, which the mcap reader tried to allocate.
+    let (start, end) = first_chunk_records(&bytes);
+    let flips = 97;
+    for k in 0..flips {
+        let mut b = bytes.clone();
+        let at = start + (end - start) * k / flips;
+        b[at] ^= 1 << (k % 8);
+        let e = graspmap::log::read::parse_log(&b, Path::new("flipped.mcap"))
+            .err()
+            .unwrap_or_else(|| panic!("a bit flipped at byte {at} went unnoticed"))
+            .to_string();
+        assert!(
+            e.contains("flipped.mcap") && e.contains("corrupt"),
+            "byte {at}: {e}"
+        );
+    }
     let text = write(&d, "text.mcap", "hello, not mcap");
     assert!(read_log(&text)
         .unwrap_err()

@@ -42,6 +42,50 @@ pub fn read_log(path: &Path) -> Result<TrialLog> {
     parse_log(&bytes, path)
 }
 
+/// Largest uncompressed chunk accepted, bytes (graspmap writes chunks of a few hundred kB).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// Decompresses every chunk within its declared size and checks its CRC before any of its
+/// records is parsed. The mcap reader streams a chunk's records and checks the CRC only at the
+/// chunk's end, so a flipped bit in the compressed data could first decompress to a record
+/// length of exabytes, which it would try to allocate (an abort, not an error).
+fn check_chunks(bytes: &[u8]) -> std::result::Result<(), String> {
+    let reader = mcap::read::LinearReader::new(bytes).map_err(|e| format!("records: {e}"))?;
+    for (i, r) in reader.enumerate() {
+        let r = r.map_err(|e| format!("record {i} (corrupt or truncated): {e}"))?;
+        let mcap::records::Record::Chunk { header, data } = r else {
+            continue;
+        };
+        let size = header.uncompressed_size;
+        if size > MAX_CHUNK_BYTES {
+            return Err(format!(
+                "record {i}: a chunk declares {size} bytes uncompressed (corrupt log)"
+            ));
+        }
+        let raw = match header.compression.as_str() {
+            "" => data.to_vec(),
+            "zstd" => zstd::bulk::decompress(&data, size as usize).map_err(|e| {
+                format!("record {i}: chunk does not decompress (corrupt log: its CRC cannot match): {e}")
+            })?,
+            other => return Err(format!("record {i}: unsupported chunk compression '{other}'")),
+        };
+        if raw.len() as u64 != size {
+            return Err(format!(
+                "record {i}: chunk decompresses to {} bytes, its header says {size} (corrupt log)",
+                raw.len()
+            ));
+        }
+        let crc = crc32fast::hash(&raw);
+        if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
+            return Err(format!(
+                "record {i}: chunk CRC mismatch (stored {:08x}, computed {crc:08x}): corrupt log",
+                header.uncompressed_crc
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Parses the bytes of a log; `path` names it in errors and in the result.
 pub fn parse_log(bytes: &[u8], path: &Path) -> Result<TrialLog> {
     let bad = |r: String| Error::parse(path, r);
@@ -71,6 +115,7 @@ pub fn parse_log(bytes: &[u8], path: &Path) -> Result<TrialLog> {
             return Err(bad(format!("graspmap metadata lacks '{key}'")));
         }
     }
+    check_chunks(bytes).map_err(bad)?;
     let mut messages = Vec::new();
     // Chunk CRCs are checked on every read: a flipped bit is a corrupt log, not a replay
     // divergence.
