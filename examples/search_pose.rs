@@ -84,6 +84,8 @@ fn main() {
                             fix
                         );
                         score -= deep as i32 * 3;
+                        // No hand–fixture force above the arm's limit (same issue).
+                        score -= (fix > sim.arm_force_limit_n) as i32 * 3;
                         // A volar grasp ends on the palm (SPEC §1): no palm, no credit for it.
                         let palm = volar && f.iter().any(|x| x == "palm");
                         score += f.len() as i32 + if held { 4 } else { 0 } + palm as i32 * 3

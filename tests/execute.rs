@@ -41,10 +41,6 @@ fn perfect_data(hand_name: &str, skip: &[&str]) {
     perfect_data_on(hand_name, &scenes);
 }
 
-/// Perfect-data trials that do not hold yet: the Karlsruhe fingertips press on the disc's top
-/// face rather than around its rim (no force closure).
-const KNOWN_DROPS: [&str; 1] = ["karlsruhe/precision_disc"];
-
 fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
     let hand = load_hand(hand_name);
     let limit = SimParams::default().arm_force_limit_n;
@@ -64,13 +60,9 @@ fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
             "{what}: flags {:?}",
             t.flags
         );
-        // Holds the 10 cm lift, except the known drops (issue «Physically faithful grasps»).
+        // Every perfect-data trial holds the 10 cm lift (issue «Physically faithful grasps»).
         let held = t.hold.as_ref().is_some_and(|h| h.held);
-        assert!(
-            held || KNOWN_DROPS.contains(&what.as_str()),
-            "{what}: dropped in the hold test: {:?}",
-            t.hold
-        );
+        assert!(held, "{what}: dropped in the hold test: {:?}", t.hold);
         let e = t.execution.as_ref().unwrap();
         let volar = matches!(
             sc.grasp,
