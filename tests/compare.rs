@@ -59,7 +59,10 @@ fn compare_ranks_the_hands_by_their_scored_vf_errors() {
                 })
                 .unwrap();
             let eps_cell = line.split('|').nth(10).unwrap().trim().to_string();
-            if r.outcome == graspmap::trial::Outcome::Missed {
+            if matches!(
+                r.outcome,
+                graspmap::trial::Outcome::Missed | graspmap::trial::Outcome::PushedAway
+            ) {
                 assert!(eps_cell.contains("none touched"), "{line}");
             } else {
                 let e = r.epsilon.expect("a touched trial has a quality score");

@@ -295,7 +295,16 @@ fn the_report_counts_what_it_averages() {
     for r in &rows {
         let no_contact = r[col("flags")].contains("no_contact");
         if r[outcome] != "arm_limit" {
-            assert_eq!(no_contact, r[outcome] == "missed", "{r:?}");
+            assert_eq!(
+                no_contact,
+                r[outcome] == "missed" || r[outcome] == "pushed_away",
+                "{r:?}"
+            );
+        }
+        // A push is a touch: the hand exerted force on the object before losing it.
+        if r[outcome] == "pushed_away" {
+            let f: f64 = r[col("peak_object_force_n")].parse().unwrap();
+            assert!(f > 0.0, "{r:?}");
         }
     }
     let md = std::fs::read_to_string(d.join("report.md")).unwrap();
@@ -304,7 +313,7 @@ fn the_report_counts_what_it_averages() {
         "{md}"
     );
     assert!(
-        md.contains("| scored/trials | missed | dropped | arm limit | failed |"),
+        md.contains("| scored/trials | missed | pushed away | dropped | arm limit | failed |"),
         "{md}"
     );
     let summary: serde_json::Value =

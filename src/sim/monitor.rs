@@ -39,6 +39,11 @@ pub struct PhysicsRecord {
     /// miss missed by.
     #[serde(default)]
     pub close_clearance_m: f32,
+    /// The hand touched the object at some step before the end of closing (approach, replans or
+    /// closing): a grasp that ends without contact then pushed or knocked the object away
+    /// rather than missing it.
+    #[serde(default)]
+    pub object_touched_before_close_end: bool,
 }
 
 /// Accumulates a [`PhysicsRecord`] step by step.
@@ -47,6 +52,7 @@ pub struct Monitor {
     /// The record so far.
     pub record: PhysicsRecord,
     close_start: Option<crate::math::Vec3>,
+    close_done: bool,
 }
 
 impl Monitor {
@@ -65,6 +71,9 @@ impl Monitor {
         }
         r.peak_wrist_force_n = r.peak_wrist_force_n.max(f.length());
         r.peak_wrist_torque_nm = r.peak_wrist_torque_nm.max(t.length());
+        if !self.close_done && contacts.iter().any(|c| c.body == "object") {
+            self.record.object_touched_before_close_end = true;
+        }
         let mut force: BTreeMap<&str, f32> = BTreeMap::new();
         for c in contacts {
             *force.entry(c.body.as_str()).or_insert(0.0) += c.force_n;
@@ -100,6 +109,7 @@ impl Monitor {
 
     /// Marks the end of closing.
     pub fn close_ended(&mut self, w: &SimWorld) {
+        self.close_done = true;
         if let Some(p0) = self.close_start {
             self.record.object_displacement_close_m = (w.object_pose().translation - p0).length();
         }

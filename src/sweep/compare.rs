@@ -58,7 +58,7 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# Hand comparison\n\n{} trials of {} hands ({}). Per condition and grasp the hands are ranked by mean VF position error, then orientation error, over their **scored** trials (n = scored/trials); a hand with no scored trial ranks last. Hold = share of the trials whose object followed the lift. Quality of the final grasp (the scores GraspIt! and Simox report; `graspmap::quality`): Ferrari–Canny ε (the largest origin-centred ball in the grasp wrench space of the contacts, unit normal forces, μ as simulated, 8-edge cones, torques over the object's largest radius; 0 without force closure) and the GWS volume, means over the trials that touched the object (n = touched; FC = share in force closure).\n",
+        "# Hand comparison\n\n{} trials of {} hands ({}). Per condition and grasp the hands are ranked by mean VF position error, then orientation error, over their **scored** trials (n = scored/trials); a hand with no scored trial ranks last. Hold = share of the trials whose object followed the lift. Quality of the final grasp (the scores GraspIt! and Simox report; `graspmap::quality`): Ferrari–Canny ε (the largest origin-centred ball in the grasp wrench space of the contacts, unit normal forces, μ as simulated, 8-edge cones, torques over the object's largest radius; 0 without force closure) and the GWS volume, means over the trials that touched the object at the end of closing (n = touched; FC = share in force closure); missed = closed without touching it, pushed away = touched it earlier, not at the end of closing.\n",
         records.len(),
         hands.len(),
         hands.join(", ")
@@ -112,7 +112,7 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
     );
     for c in &classes {
         let _ = writeln!(s, "## Condition `{c}`\n");
-        let _ = writeln!(s, "| grasp | rank | hand | scored/trials | missed | position error (mm) | orientation error (deg) | hold | unmatched human VFs | ε (n touched) | FC | GWS volume |");
+        let _ = writeln!(s, "| grasp | rank | hand | scored/trials | missed / pushed away | position error (mm) | orientation error (deg) | hold | unmatched human VFs | ε (n touched) | FC | GWS volume |");
         let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
         for (g, label) in &grasps {
             let mut rs: Vec<&SummaryRow> = rows
@@ -138,12 +138,13 @@ pub fn compare_md(records: &[TrialRecord]) -> String {
                 };
                 let _ = writeln!(
                     s,
-                    "| {g} {label} | {} | {} | {}/{} | {} | {} | {} | {} | {un} | {quality} |",
+                    "| {g} {label} | {} | {} | {}/{} | {} / {} | {} | {} | {} | {un} | {quality} |",
                     i + 1,
                     r.hand,
                     r.scored,
                     r.trials,
                     r.outcomes.get("missed").copied().unwrap_or(0),
+                    r.outcomes.get("pushed_away").copied().unwrap_or(0),
                     m(r.position_error_mm.mean),
                     m(r.orientation_error_deg.mean),
                     r.hold_rate

@@ -159,7 +159,7 @@ table{border-collapse:collapse;font-size:13px;margin:.5em 0 1.5em}
 th,td{border:1px solid #ccc;padding:2px 6px;text-align:left;vertical-align:top}
 th{background:#f0f0f4}th button{font:inherit;border:0;background:none;cursor:pointer;padding:0}
 tr.held td.outcome{color:#176b2c}tr.dropped td.outcome{color:#a15c00}
-tr.missed td.outcome,tr.failed td.outcome,tr.arm_limit td.outcome{color:#b00020}
+tr.missed td.outcome,tr.pushed_away td.outcome,tr.failed td.outcome,tr.arm_limit td.outcome{color:#b00020}
 details{border:1px solid #ddd;margin:.3em 0;padding:.2em .6em}details[open]{background:#fafafa}
 summary{cursor:pointer}code{background:#eef;padding:1px 4px}img{max-width:100%}
 .muted{color:#666}";
@@ -262,6 +262,7 @@ pub fn report_html(
         heads.extend([
             "scored/trials",
             "missed",
+            "pushed away",
             "dropped",
             "arm limit",
             "failed",

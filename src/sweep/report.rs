@@ -69,7 +69,8 @@ pub struct SummaryRow {
     pub scored: usize,
     /// Failed trials.
     pub failed: usize,
-    /// Trials by outcome (`held`, `dropped`, `grasped`, `missed`, `failed`).
+    /// Trials by outcome (`held`, `dropped`, `grasped`, `missed`, `pushed_away`, `arm_limit`,
+    /// `failed`).
     pub outcomes: BTreeMap<String, usize>,
     /// VF position error, mm.
     pub position_error_mm: Stat,
@@ -141,8 +142,11 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 }
             }
             let holds: Vec<bool> = ok.iter().filter_map(|r| r.held).collect();
-            let touched: Vec<&&&TrialRecord> =
-                ok.iter().filter(|r| r.outcome != Outcome::Missed).collect();
+            // Grasp quality of the trials that ended touching the object.
+            let touched: Vec<&&&TrialRecord> = ok
+                .iter()
+                .filter(|r| !matches!(r.outcome, Outcome::Missed | Outcome::PushedAway))
+                .collect();
             let eps: Vec<f64> = touched.iter().filter_map(|r| r.epsilon).collect();
             let vol: Vec<f64> = touched.iter().filter_map(|r| r.gws_volume).collect();
             let outcomes = count_outcomes(rs.iter().copied());
@@ -301,6 +305,7 @@ pub fn report_md(
         "dropped",
         "grasped",
         "missed",
+        "pushed_away",
         "arm_limit",
         "failed",
     ]
@@ -319,7 +324,7 @@ pub fn report_md(
         "graspmap {}, git commit {commit}, configuration {hash}.\n",
         env!("CARGO_PKG_VERSION")
     );
-    let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; dropped = touched but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len());
+    let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; pushed away = it touched the object before the end of closing (approach or closing) but no longer touched it then; dropped = touching at the end of closing, but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len());
     let held: Vec<&TrialRecord> = records
         .iter()
         .filter(|r| r.outcome == Outcome::Held)
@@ -330,12 +335,12 @@ pub fn report_md(
         .count();
     let mut misses: Vec<f32> = records
         .iter()
-        .filter(|r| r.outcome == Outcome::Missed)
+        .filter(|r| matches!(r.outcome, Outcome::Missed | Outcome::PushedAway))
         .map(|r| r.close_clearance_m * 1e3)
         .collect();
     if !misses.is_empty() {
         misses.sort_by(f32::total_cmp);
-        let _ = writeln!(s, "The {} misses closed {:.1} mm (median; {:.1} to {:.1}) from the object: the smallest hand–object distance at the end of closing, `close_clearance_mm` in trials.csv.\n", misses.len(), misses[misses.len() / 2], misses[0], misses[misses.len() - 1]);
+        let _ = writeln!(s, "The {} misses and pushes ended {:.1} mm (median; {:.1} to {:.1}) from the object: the smallest hand–object distance at the end of closing, `close_clearance_mm` in trials.csv.\n", misses.len(), misses[misses.len() / 2], misses[0], misses[misses.len() - 1]);
     }
     if climbed > 0 {
         let _ = writeln!(s, "Of the {} held trials, {climbed} are flagged `object_climbed`: the object rose more than 5 mm beyond the lift, creeping up against the squeezing hand (a solver artifact at few iterations, docs/convergence.md) — read those holds with care.\n", held.len());
@@ -356,10 +361,10 @@ pub fn report_md(
         } else {
             ("", "")
         };
-        let _ = writeln!(s, "| hand | grasp |{pc} scored/trials | missed | dropped | arm limit | failed | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
+        let _ = writeln!(s, "| hand | grasp |{pc} scored/trials | missed | pushed away | dropped | arm limit | failed | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
         let _ = writeln!(
             s,
-            "|---|---|{pd}---|---|---|---|---|---|---|---|---|---|---|"
+            "|---|---|{pd}---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for r in rows.iter().filter(|r| r.condition == c) {
             let _ = writeln!(s, "{}", report_row(r, grid));
@@ -388,7 +393,7 @@ pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
     };
     let n = |k: &str| r.outcomes.get(k).copied().unwrap_or(0);
     format!(
-        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
+        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
         r.hand,
         r.grasp,
         r.grasp_label,
@@ -400,6 +405,7 @@ pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
         r.scored,
         r.trials,
         n("missed"),
+        n("pushed_away"),
         n("dropped"),
         n("arm_limit"),
         r.failed,

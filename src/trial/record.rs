@@ -60,8 +60,9 @@ pub struct TrialRecord {
     pub sim_time_s: f32,
     /// Physics steps.
     pub steps: u64,
-    /// What happened: held, dropped, missed (closed without touching the object), grasped
-    /// (touched, no hold test), failed.
+    /// What happened: held, dropped, missed (closed without touching the object), pushed_away
+    /// (touched it before the end of closing, not touching it then), grasped (touched, no hold
+    /// test), arm_limit, failed.
     pub outcome: Outcome,
     /// Largest total hand force on the object in any step, N.
     pub peak_object_force_n: f32,
@@ -104,6 +105,9 @@ pub enum Outcome {
     Grasped,
     /// The hand closed without touching the object.
     Missed,
+    /// The hand touched the object before the end of closing (approach, replans or closing) but
+    /// no longer touched it then: it pushed or knocked the object away.
+    PushedAway,
     /// The arm reached its force or torque limit (it yielded instead of pushing through).
     ArmLimit,
     /// Could not be run or scored.
@@ -117,6 +121,7 @@ impl std::fmt::Display for Outcome {
             Outcome::Dropped => "dropped",
             Outcome::Grasped => "grasped",
             Outcome::Missed => "missed",
+            Outcome::PushedAway => "pushed_away",
             Outcome::ArmLimit => "arm_limit",
             Outcome::Failed => "failed",
         })
@@ -198,6 +203,8 @@ impl TrialRecord {
                         || phys.peak_wrist_torque_nm >= 0.99 * o.params.sim.arm_torque_limit_nm
                     {
                         Outcome::ArmLimit
+                    } else if f.no_contact && phys.object_touched_before_close_end {
+                        Outcome::PushedAway
                     } else if f.no_contact {
                         Outcome::Missed
                     } else {
