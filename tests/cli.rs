@@ -1,5 +1,6 @@
 //! The binary: exit codes and messages a user sees.
 use super::util::*;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn graspmap(args: &[&str]) -> (i32, String, String) {
@@ -586,4 +587,100 @@ fn a_miss_reports_its_closing_clearance() {
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("no_contact false"), "{out}");
     assert_eq!(clearance(&out), 0.0, "{out}");
+}
+
+/// `graspmap audit`: every physical-faithfulness criterion is computed from the records, a
+/// violation is named with its trial and figure and makes the exit code 1, and a sweep whose
+/// records meet every criterion exits 0.
+#[test]
+fn audit_names_each_violation_and_fails_on_it() {
+    use graspmap::trial::{Outcome, TrialRecord};
+    let d = setup("audit");
+    let text = r#"{"version": 1, "name": "audit", "hands": ["barrett"], "scenes": ["small_diameter"], "include_no_error": true, "rho_m": [0.05], "directions": 1, "seed": 5}"#;
+    run_small_sweep(text, &d, false);
+    let records = graspmap::sweep::compare::read_records(&d).unwrap();
+    assert_eq!(records.len(), 2);
+    // Write a copy of the folder whose records are made to pass, or to fail one criterion.
+    let variant = |name: &str, edit: &dyn Fn(&mut TrialRecord)| -> PathBuf {
+        let v = d.join(name);
+        std::fs::create_dir_all(v.join("trials")).unwrap();
+        std::fs::copy(d.join("sweep.json"), v.join("sweep.json")).unwrap();
+        for r in &records {
+            let mut r = r.clone();
+            // Benign figures everywhere, then the edit.
+            r.outcome = if r.plan.class == "none" {
+                Outcome::Held
+            } else {
+                Outcome::Dropped
+            };
+            r.peak_fixture_force_n = 10.0;
+            r.max_penetration_m = 0.001;
+            r.object_shift_close_m = 0.002;
+            r.unmatched_human.clear();
+            r.flags.clear();
+            r.start_penetration_m = 0.0;
+            edit(&mut r);
+            let f = v
+                .join("trials")
+                .join(format!("{}.json", TrialRecord::file_stem(&r.plan.id)));
+            std::fs::write(f, serde_json::to_string(&r).unwrap()).unwrap();
+        }
+        v
+    };
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let good = variant("good", &|_| {});
+    let (code, out, err) = graspmap(&["audit", &s(&good)]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("Audit: 9 of 9 criteria hold"), "{out}");
+    type Edit<'a> = &'a dyn Fn(&mut TrialRecord);
+    let cases: [(&str, Edit, &str); 4] = [
+        (
+            "deep",
+            &|r| {
+                if r.plan.class == "none" {
+                    r.max_penetration_m = 0.0051
+                }
+            },
+            "no penetration deeper than 2 mm | 1 (perfect data) | 0 | 1 | **no** | barrett/small_diameter/none/r0: 5.1 mm",
+        ),
+        (
+            "stand",
+            &|r| {
+                if r.plan.class == "none" {
+                    r.peak_fixture_force_n = 412.0
+                }
+            },
+            "barrett/small_diameter/none/r0: 412.0 N",
+        ),
+        (
+            "drop",
+            &|r| {
+                if r.plan.class == "none" {
+                    r.outcome = Outcome::PushedAway
+                }
+            },
+            "held the 10 cm lift | 1 (perfect data) | 0 | 1 | **no** | barrett/small_diameter/none/r0: pushed_away",
+        ),
+        (
+            "launch",
+            &|r| {
+                if r.plan.class != "none" {
+                    r.flags = vec!["object_fell".into()];
+                    r.object_peak_speed_close_m_s = 3.17;
+                }
+            },
+            "left the table at 3.17 m/s",
+        ),
+    ];
+    for (name, edit, want) in cases {
+        let v = variant(name, edit);
+        let (code, out, err) = graspmap(&["audit", &s(&v)]);
+        assert_eq!(code, 1, "{name}: {out}{err}");
+        assert!(out.contains(want), "{name}: {out}");
+        assert!(out.contains("Audit: 8 of 9 criteria hold"), "{name}: {out}");
+    }
+    // A folder without records is a usage error naming it.
+    let (code, _, err) = graspmap(&["audit", &s(&d.join("good/trials"))]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("trials"), "{err}");
 }

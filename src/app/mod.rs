@@ -96,6 +96,7 @@ pub fn run(mut cli: Cli) -> Result<i32> {
         Command::Hand {
             action: crate::cli::HandCmd::Init { urdf, out },
         } => models::hand_init(urdf, out),
+        Command::Audit { dir, out } => trials::audit(dir, out.as_deref()),
         Command::Compare { dir, out } => {
             let out = out.clone().unwrap_or_else(|| dir.clone());
             let n = crate::sweep::compare::write_compare(dir, &out)?;

@@ -309,3 +309,44 @@ pub(super) fn converge(
     );
     Ok((c < n) as i32)
 }
+
+/// `graspmap audit DIR [--out FILE]`: the physical-faithfulness criteria over a finished
+/// sweep's records; exit 1 when one does not hold.
+pub(super) fn audit(dir: &Path, out: Option<&Path>) -> Result<i32> {
+    let records = crate::sweep::compare::read_records(dir)?;
+    if records.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: no trial records in trials/ (run a sweep into it first)",
+            dir.display()
+        )));
+    }
+    if let Some(o) = out {
+        crate::error::refuse_output_among_inputs(o, [dir.join("sweep.json").as_path()], &[dir])?;
+    }
+    // The arm's limits are the sweep's parameters (sweep.json), with each trial's grid values.
+    let sj = dir.join("sweep.json");
+    let spec = match std::fs::read_to_string(&sj) {
+        Ok(text) => {
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .map_err(|e| Error::parse(&sj, format!("not JSON: {e}")))?;
+            let spec = v
+                .get("spec")
+                .ok_or_else(|| Error::parse(&sj, "no 'spec' (not a sweep's sweep.json)"))?;
+            Some(crate::sweep::SweepSpec::parse(&spec.to_string(), &sj)?)
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(crate::error::io_err(&sj, e)),
+    };
+    let sim_of = |r: &crate::trial::TrialRecord| match &spec {
+        Some(s) => s.params_for(&r.plan).map(|p| p.sim).unwrap_or_default(),
+        None => crate::sim::SimParams::default(),
+    };
+    let checks = crate::sweep::audit::audit(&records, &sim_of);
+    let md = crate::sweep::audit::markdown(&checks);
+    print!("{md}");
+    if let Some(o) = out {
+        crate::error::write_atomic(o, md.as_bytes())?;
+        println!("wrote {}", o.display());
+    }
+    Ok(checks.iter().any(|c| !c.holds()) as i32)
+}

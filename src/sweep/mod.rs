@@ -1,6 +1,7 @@
 //! Sweeps (SPEC §5): specs → planned trials → rayon over trials → per-trial records and logs →
 //! report (`trials.csv`, `summary.json`, `report.md`, `errors.svg`, `fig2.png`, `report.html`).
 
+pub mod audit;
 pub mod compare;
 pub mod convergence;
 pub mod html;

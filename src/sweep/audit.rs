@@ -1,0 +1,258 @@
+//! `graspmap audit DIR`: the physical-faithfulness checks of a finished sweep, from its trial
+//! records (`DIR/trials/*.json`). Each criterion (issue «Physically faithful grasps», "what must
+//! hold afterwards") says which trials it applies to, how many pass, how many must, and which
+//! trials violate it with the offending figure, worst first. Pure: records in, table out.
+
+use crate::sim::SimParams;
+use crate::trial::{Outcome, TrialRecord};
+use std::fmt::Write;
+
+/// The condition class of the perfect-data trials.
+pub const PERFECT: &str = "none";
+
+/// One criterion over the trials it applies to.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Check {
+    /// What must hold.
+    pub criterion: String,
+    /// Which trials it applies to (`perfect data`, `pose errors`, `all`).
+    pub applies_to: String,
+    /// Trials it applies to.
+    pub n: usize,
+    /// Trials that pass.
+    pub pass: usize,
+    /// Trials that must pass.
+    pub required: usize,
+    /// Violating trials (`id: figure`), worst first.
+    pub violations: Vec<String>,
+}
+
+impl Check {
+    /// Whether enough trials pass (a criterion over no trial holds vacuously).
+    pub fn holds(&self) -> bool {
+        self.pass >= self.required
+    }
+}
+
+/// A test of one record: `None` when it passes, `Some((badness, figure))` when it does not.
+type Test<'a> = Box<dyn Fn(&TrialRecord) -> Option<(f64, String)> + 'a>;
+
+fn check(
+    records: &[&TrialRecord],
+    criterion: String,
+    applies_to: &str,
+    share_required: f64,
+    test: Test<'_>,
+) -> Check {
+    let mut bad: Vec<(f64, String)> = records
+        .iter()
+        .filter_map(|r| test(r).map(|(b, f)| (b, format!("{}: {f}", r.plan.id))))
+        .collect();
+    bad.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let n = records.len();
+    Check {
+        criterion,
+        applies_to: applies_to.into(),
+        n,
+        pass: n - bad.len(),
+        required: (n as f64 * share_required - 1e-9).ceil() as usize,
+        violations: bad.into_iter().map(|(_, f)| f).collect(),
+    }
+}
+
+/// Runs every check. `sim_of` gives a record's simulation parameters (the arm's limits: the
+/// sweep's, with the record's grid values); the criteria name the first record's. Failed records
+/// (could not be run) count as violations of every criterion they apply to.
+pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams) -> Vec<Check> {
+    let ok = |r: &TrialRecord| r.status.is_ok();
+    let perfect: Vec<&TrialRecord> = records.iter().filter(|r| r.plan.class == PERFECT).collect();
+    let errors: Vec<&TrialRecord> = records.iter().filter(|r| r.plan.class != PERFECT).collect();
+    let all: Vec<&TrialRecord> = records.iter().collect();
+    let failed = |r: &TrialRecord| (!ok(r)).then(|| (f64::INFINITY, "failed".to_string()));
+    let sim = records.first().map(sim_of).unwrap_or_default();
+    let (f_lim, t_lim) = (sim.arm_force_limit_n, sim.arm_torque_limit_nm);
+    let arm = move |r: &TrialRecord| {
+        failed(r).or_else(|| {
+            let s = sim_of(r);
+            (r.outcome == Outcome::ArmLimit).then(|| {
+                (
+                    (r.peak_wrist_force_n / s.arm_force_limit_n)
+                        .max(r.peak_wrist_torque_nm / s.arm_torque_limit_nm)
+                        as f64,
+                    format!(
+                        "wrist {:.1} N / {:.2} N·m",
+                        r.peak_wrist_force_n, r.peak_wrist_torque_nm
+                    ),
+                )
+            })
+        })
+    };
+    vec![
+        check(
+            &perfect,
+            "held the 10 cm lift".into(),
+            "perfect data",
+            1.0,
+            Box::new(move |r| {
+                failed(r)
+                    .or_else(|| (r.outcome != Outcome::Held).then(|| (1.0, r.outcome.to_string())))
+            }),
+        ),
+        check(
+            &perfect,
+            format!("hand–fixture force ≤ the arm's limit ({f_lim:.0} N)"),
+            "perfect data",
+            1.0,
+            Box::new(move |r| {
+                failed(r).or_else(|| {
+                    (r.peak_fixture_force_n > sim_of(r).arm_force_limit_n).then(|| {
+                        (
+                            r.peak_fixture_force_n as f64,
+                            format!("{:.1} N", r.peak_fixture_force_n),
+                        )
+                    })
+                })
+            }),
+        ),
+        check(
+            &perfect,
+            "no penetration deeper than 2 mm".into(),
+            "perfect data",
+            1.0,
+            Box::new(move |r| {
+                failed(r).or_else(|| {
+                    (r.max_penetration_m > 0.002).then(|| {
+                        (
+                            r.max_penetration_m as f64,
+                            format!("{:.1} mm", r.max_penetration_m * 1e3),
+                        )
+                    })
+                })
+            }),
+        ),
+        check(
+            &perfect,
+            "object moved < 10 mm while the hand closed".into(),
+            "perfect data",
+            1.0,
+            Box::new(move |r| {
+                failed(r).or_else(|| {
+                    (r.object_shift_close_m >= 0.01).then(|| {
+                        (
+                            r.object_shift_close_m as f64,
+                            format!("{:.1} mm", r.object_shift_close_m * 1e3),
+                        )
+                    })
+                })
+            }),
+        ),
+        check(
+            &perfect,
+            "every human VF matched by a robot VF (in at least 10 of 12)".into(),
+            "perfect data",
+            10.0 / 12.0,
+            Box::new(move |r| {
+                failed(r).or_else(|| {
+                    (!r.unmatched_human.is_empty()).then(|| {
+                        (
+                            r.unmatched_human.len() as f64,
+                            format!(
+                                "unmatched {}",
+                                r.unmatched_human
+                                    .iter()
+                                    .map(|v| v.join("+"))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            ),
+                        )
+                    })
+                })
+            }),
+        ),
+        check(
+            &perfect,
+            format!("the arm never reached its limits ({f_lim:.0} N, {t_lim:.0} N·m)"),
+            "perfect data",
+            1.0,
+            Box::new(arm),
+        ),
+        check(
+            &errors,
+            format!("the arm never reached its limits ({f_lim:.0} N, {t_lim:.0} N·m)"),
+            "pose errors",
+            1.0,
+            Box::new(arm),
+        ),
+        check(
+            &errors,
+            "no object left the table at more than 1 m/s".into(),
+            "pose errors",
+            1.0,
+            Box::new(move |r| {
+                failed(r).or_else(|| {
+                    let left = r.flags.iter().any(|f| f == "object_fell");
+                    (left && r.object_peak_speed_close_m_s > 1.0).then(|| {
+                        (
+                            r.object_peak_speed_close_m_s as f64,
+                            format!("left the table at {:.2} m/s", r.object_peak_speed_close_m_s),
+                        )
+                    })
+                })
+            }),
+        ),
+        check(
+            &all,
+            "the hand started clear (≤ 0.5 mm inside anything)".into(),
+            "all",
+            1.0,
+            Box::new(move |r| {
+                failed(r).or_else(|| {
+                    (r.start_penetration_m > 0.0005).then(|| {
+                        (
+                            r.start_penetration_m as f64,
+                            format!("{:.1} mm", r.start_penetration_m * 1e3),
+                        )
+                    })
+                })
+            }),
+        ),
+    ]
+}
+
+/// The checks as a Markdown table (violations: the five worst, then how many more).
+pub fn markdown(checks: &[Check]) -> String {
+    let mut s = String::new();
+    let held = checks.iter().filter(|c| c.holds()).count();
+    let _ = writeln!(
+        s,
+        "Audit: {held} of {} criteria hold (issue «Physically faithful grasps», docs/convergence.md for the timestep study).\n",
+        checks.len()
+    );
+    let _ = writeln!(
+        s,
+        "| criterion | trials | pass | must pass | holds | violations (worst first) |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for c in checks {
+        let mut v: Vec<String> = c.violations.iter().take(5).cloned().collect();
+        if c.violations.len() > 5 {
+            v.push(format!("… {} more", c.violations.len() - 5));
+        }
+        let _ = writeln!(
+            s,
+            "| {} | {} ({}) | {} | {} | {} | {} |",
+            c.criterion,
+            c.n,
+            c.applies_to,
+            c.pass,
+            c.required,
+            if c.holds() { "yes" } else { "**no**" },
+            if v.is_empty() {
+                "–".into()
+            } else {
+                v.join("; ")
+            }
+        );
+    }
+    s
+}
