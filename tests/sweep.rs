@@ -316,6 +316,12 @@ fn the_report_counts_what_it_averages() {
         md.contains("| scored/trials | missed | pushed away | dropped | arm limit | failed |"),
         "{md}"
     );
+    // The report ends with the physical-faithfulness audit of the same records.
+    assert!(
+        md.contains("## Physical faithfulness")
+            && md.contains("| held the 10 cm lift | 1 (perfect data) |"),
+        "{md}"
+    );
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
     let total_scored: u64 = summary["rows"]

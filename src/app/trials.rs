@@ -337,11 +337,10 @@ pub(super) fn audit(dir: &Path, out: Option<&Path>) -> Result<i32> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
         Err(e) => return Err(crate::error::io_err(&sj, e)),
     };
-    let sim_of = |r: &crate::trial::TrialRecord| match &spec {
-        Some(s) => s.params_for(&r.plan).map(|p| p.sim).unwrap_or_default(),
-        None => crate::sim::SimParams::default(),
+    let checks = match &spec {
+        Some(s) => crate::sweep::audit::of_sweep(s, &records),
+        None => crate::sweep::audit::audit(&records, &|_| crate::sim::SimParams::default()),
     };
-    let checks = crate::sweep::audit::audit(&records, &sim_of);
     let md = crate::sweep::audit::markdown(&checks);
     print!("{md}");
     if let Some(o) = out {

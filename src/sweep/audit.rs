@@ -219,15 +219,18 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
     ]
 }
 
+/// [`audit`] with the arm's limits of `spec` (its parameters and each trial's grid values).
+pub fn of_sweep(spec: &super::SweepSpec, records: &[TrialRecord]) -> Vec<Check> {
+    audit(records, &|r: &TrialRecord| {
+        spec.params_for(&r.plan).map(|p| p.sim).unwrap_or_default()
+    })
+}
+
 /// The checks as a Markdown table (violations: the five worst, then how many more).
 pub fn markdown(checks: &[Check]) -> String {
     let mut s = String::new();
     let held = checks.iter().filter(|c| c.holds()).count();
-    let _ = writeln!(
-        s,
-        "Audit: {held} of {} criteria hold (issue «Physically faithful grasps», docs/convergence.md for the timestep study).\n",
-        checks.len()
-    );
+    let _ = writeln!(s, "Audit: {held} of {} criteria hold.\n", checks.len());
     let _ = writeln!(
         s,
         "| criterion | trials | pass | must pass | holds | violations (worst first) |"

@@ -288,6 +288,45 @@ pub fn report_html(
         }
         let _ = writeln!(s, "</tbody></table>");
     }
+    // The physical-faithfulness audit (`graspmap audit`).
+    let _ = writeln!(s, "<h2 id=\"faithfulness\">Physical faithfulness</h2>");
+    let checks = super::audit::of_sweep(spec, records);
+    let _ = writeln!(
+        s,
+        "<p>{} of {} criteria hold (<code>graspmap audit DIR</code> prints the same table; perfect data = condition <code>none</code>).</p>",
+        checks.iter().filter(|c| c.holds()).count(),
+        checks.len()
+    );
+    let _ = write!(s, "<table class=\"summary\"><thead><tr>");
+    for h in [
+        "criterion",
+        "trials",
+        "pass",
+        "must pass",
+        "holds",
+        "violations (worst first)",
+    ] {
+        let _ = write!(s, "<th>{h}</th>");
+    }
+    let _ = writeln!(s, "</tr></thead><tbody>");
+    for c in &checks {
+        let _ = writeln!(
+            s,
+            "<tr><td>{}</td><td>{} ({})</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&c.criterion),
+            c.n,
+            esc(&c.applies_to),
+            c.pass,
+            c.required,
+            if c.holds() { "yes" } else { "<b>no</b>" },
+            if c.violations.is_empty() {
+                "–".to_string()
+            } else {
+                esc(&c.violations.join("; "))
+            }
+        );
+    }
+    let _ = writeln!(s, "</tbody></table>");
     // Every trial.
     let _ = writeln!(s, "<h2 id=\"all-trials\">Trials</h2>");
     let _ = writeln!(

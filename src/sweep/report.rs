@@ -371,6 +371,13 @@ pub fn report_md(
         }
         let _ = writeln!(s);
     }
+    let _ = writeln!(s, "## Physical faithfulness\n");
+    let _ = writeln!(s, "What a real hand and arm could not have done, per criterion over the trials it applies to (`graspmap audit DIR` prints the same table; perfect data = condition `none`).\n");
+    let _ = write!(
+        s,
+        "{}",
+        super::audit::markdown(&super::audit::of_sweep(spec, records))
+    );
     s
 }
 
