@@ -60,15 +60,27 @@ fn check(
     }
 }
 
+/// A failed record (could not be run) violates every criterion it is checked against.
+fn failed(r: &TrialRecord) -> Option<(f64, String)> {
+    (!r.status.is_ok()).then(|| (f64::INFINITY, "failed".to_string()))
+}
+
+/// A test that fails a record when `bad`, ranked and shown by one figure of it.
+fn figure_test<'a>(
+    bad: impl Fn(&TrialRecord) -> bool + 'a,
+    value: impl Fn(&TrialRecord) -> f32 + 'a,
+    show: impl Fn(f32) -> String + 'a,
+) -> Test<'a> {
+    Box::new(move |r| failed(r).or_else(|| bad(r).then(|| (value(r) as f64, show(value(r))))))
+}
+
 /// Runs every check. `sim_of` gives a record's simulation parameters (the arm's limits: the
 /// sweep's, with the record's grid values); the criteria name the first record's. Failed records
 /// (could not be run) count as violations of every criterion they apply to.
 pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams) -> Vec<Check> {
-    let ok = |r: &TrialRecord| r.status.is_ok();
     let perfect: Vec<&TrialRecord> = records.iter().filter(|r| r.plan.class == PERFECT).collect();
     let errors: Vec<&TrialRecord> = records.iter().filter(|r| r.plan.class != PERFECT).collect();
     let all: Vec<&TrialRecord> = records.iter().collect();
-    let failed = |r: &TrialRecord| (!ok(r)).then(|| (f64::INFINITY, "failed".to_string()));
     let sim = records.first().map(sim_of).unwrap_or_default();
     let (f_lim, t_lim) = (sim.arm_force_limit_n, sim.arm_torque_limit_nm);
     let arm = move |r: &TrialRecord| {
@@ -103,48 +115,33 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
             format!("hand–fixture force ≤ the arm's limit ({f_lim:.0} N)"),
             "perfect data",
             1.0,
-            Box::new(move |r| {
-                failed(r).or_else(|| {
-                    (r.peak_fixture_force_n > sim_of(r).arm_force_limit_n).then(|| {
-                        (
-                            r.peak_fixture_force_n as f64,
-                            format!("{:.1} N", r.peak_fixture_force_n),
-                        )
-                    })
-                })
-            }),
+            figure_test(
+                |r| r.peak_fixture_force_n > sim_of(r).arm_force_limit_n,
+                |r| r.peak_fixture_force_n,
+                |v| format!("{v:.1} N"),
+            ),
         ),
         check(
             &perfect,
             "no penetration deeper than 2 mm".into(),
             "perfect data",
             1.0,
-            Box::new(move |r| {
-                failed(r).or_else(|| {
-                    (r.max_penetration_m > 0.002).then(|| {
-                        (
-                            r.max_penetration_m as f64,
-                            format!("{:.1} mm", r.max_penetration_m * 1e3),
-                        )
-                    })
-                })
-            }),
+            figure_test(
+                |r| r.max_penetration_m > 0.002,
+                |r| r.max_penetration_m,
+                |v| format!("{:.1} mm", v * 1e3),
+            ),
         ),
         check(
             &perfect,
             "object moved < 10 mm while the hand closed".into(),
             "perfect data",
             1.0,
-            Box::new(move |r| {
-                failed(r).or_else(|| {
-                    (r.object_shift_close_m >= 0.01).then(|| {
-                        (
-                            r.object_shift_close_m as f64,
-                            format!("{:.1} mm", r.object_shift_close_m * 1e3),
-                        )
-                    })
-                })
-            }),
+            figure_test(
+                |r| r.object_shift_close_m >= 0.01,
+                |r| r.object_shift_close_m,
+                |v| format!("{:.1} mm", v * 1e3),
+            ),
         ),
         check(
             &perfect,
@@ -188,33 +185,25 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
             "no object left the table at more than 1 m/s".into(),
             "pose errors",
             1.0,
-            Box::new(move |r| {
-                failed(r).or_else(|| {
-                    let left = r.flags.iter().any(|f| f == "object_fell");
-                    (left && r.object_peak_speed_close_m_s > 1.0).then(|| {
-                        (
-                            r.object_peak_speed_close_m_s as f64,
-                            format!("left the table at {:.2} m/s", r.object_peak_speed_close_m_s),
-                        )
-                    })
-                })
-            }),
+            figure_test(
+                |r| {
+                    r.flags.iter().any(|f| f == "object_fell")
+                        && r.object_peak_speed_close_m_s > 1.0
+                },
+                |r| r.object_peak_speed_close_m_s,
+                |v| format!("left the table at {v:.2} m/s"),
+            ),
         ),
         check(
             &all,
             "the hand started clear (≤ 0.5 mm inside anything)".into(),
             "all",
             1.0,
-            Box::new(move |r| {
-                failed(r).or_else(|| {
-                    (r.start_penetration_m > 0.0005).then(|| {
-                        (
-                            r.start_penetration_m as f64,
-                            format!("{:.1} mm", r.start_penetration_m * 1e3),
-                        )
-                    })
-                })
-            }),
+            figure_test(
+                |r| r.start_penetration_m > 0.0005,
+                |r| r.start_penetration_m,
+                |v| format!("{:.1} mm", v * 1e3),
+            ),
         ),
     ]
 }
