@@ -103,7 +103,7 @@ pub enum Outcome {
     Dropped,
     /// Touched; no hold test was run.
     Grasped,
-    /// The hand closed without touching the object.
+    /// The hand never touched the object before the end of closing.
     Missed,
     /// The hand touched the object before the end of closing (approach, replans or closing) but
     /// no longer touched it then: it pushed or knocked the object away.
