@@ -49,16 +49,13 @@ fn body_name(t: ColliderTag) -> String {
     }
 }
 
-fn penetration(w: &SimWorld, c1: ColliderHandle, c2: ColliderHandle, normals: &[Vec3]) -> f32 {
-    super::world::collider_penetration_along(&w.pw.colliders[c1], &w.pw.colliders[c2], normals)
-}
-
-/// The manifolds' normals of a pair (candidate directions for [`penetration`]).
-fn manifold_normals(pair: &ContactPair) -> Vec<Vec3> {
-    pair.solver_manifolds()
-        .iter()
-        .map(|m| m.data.normal)
-        .collect()
+/// Geometric penetration depth of a pair, its manifolds' normals as candidate directions.
+fn penetration(w: &SimWorld, pair: &ContactPair) -> f32 {
+    super::world::collider_penetration_along(
+        &w.pw.colliders[pair.collider1],
+        &w.pw.colliders[pair.collider2],
+        pair.solver_manifolds().iter().map(|m| m.data.normal),
+    )
 }
 
 /// Merges points closer than [`MERGE_RADIUS_M`]: force summed, point and normal
@@ -222,9 +219,7 @@ fn contacts_where(
                     .finger_of(link)
                     .map(|f| hand.fingers[f.0].name.clone())
                     .unwrap_or_else(|| "unassigned".into());
-                let d = *depth.get_or_insert_with(|| {
-                    penetration(w, pair.collider1, pair.collider2, &manifold_normals(pair))
-                });
+                let d = *depth.get_or_insert_with(|| penetration(w, pair));
                 points.push(HandContact {
                     link: hand.tree.link_ref(link).name.clone(),
                     finger,
@@ -310,12 +305,7 @@ pub fn hand_self_pairs(w: &SimWorld) -> Vec<SelfContact> {
                     links: (a.min(b), a.max(b)),
                     points,
                     force_n,
-                    depth_m: penetration(
-                        w,
-                        pair.collider1,
-                        pair.collider2,
-                        &manifold_normals(pair),
-                    ),
+                    depth_m: penetration(w, pair),
                 });
             }
         }

@@ -556,7 +556,7 @@ impl SimWorld {
 
 /// Geometric penetration depth of two colliders at their current poses, m (0 when apart).
 pub fn collider_penetration(a: &Collider, b: &Collider) -> f32 {
-    collider_penetration_along(a, b, &[])
+    collider_penetration_along(a, b, [])
 }
 
 /// Penetration depth of two colliders, m (> 0: overlapping), from their geometry at the current
@@ -570,7 +570,11 @@ pub fn collider_penetration(a: &Collider, b: &Collider) -> f32 {
 /// the unit sphere from the best of EPA's normal, the given normals and both shapes' axes:
 /// never more than EPA's own direction gives, and the true depth wherever that search reaches
 /// the minimising direction. Shapes without a support map keep EPA's figure.
-pub fn collider_penetration_along(a: &Collider, b: &Collider, normals: &[Vec3]) -> f32 {
+pub fn collider_penetration_along(
+    a: &Collider,
+    b: &Collider,
+    normals: impl IntoIterator<Item = Vec3>,
+) -> f32 {
     use rapier3d::parry::query;
     let Some(c) = query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
         .ok()
@@ -596,7 +600,7 @@ pub fn collider_penetration_along(a: &Collider, b: &Collider, normals: &[Vec3]) 
     let axes = [pa.rotation, pb.rotation]
         .into_iter()
         .flat_map(|r| [Vec3::X, Vec3::Y, Vec3::Z].map(|a| r * a));
-    for n in normals.iter().copied().chain(axes.flat_map(|n| [n, -n])) {
+    for n in normals.into_iter().chain(axes.flat_map(|n| [n, -n])) {
         let h = overlap(n);
         if h < best.0 {
             best = (h, n.normalize_or_zero());
