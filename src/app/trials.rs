@@ -324,18 +324,10 @@ pub(super) fn audit(dir: &Path, out: Option<&Path>) -> Result<i32> {
         crate::error::refuse_output_among_inputs(o, [dir.join("sweep.json").as_path()], &[dir])?;
     }
     // The arm's limits are the sweep's parameters (sweep.json), with each trial's grid values.
-    let sj = dir.join("sweep.json");
-    let spec = match std::fs::read_to_string(&sj) {
-        Ok(text) => {
-            let v: serde_json::Value = serde_json::from_str(&text)
-                .map_err(|e| Error::parse(&sj, format!("not JSON: {e}")))?;
-            let spec = v
-                .get("spec")
-                .ok_or_else(|| Error::parse(&sj, "no 'spec' (not a sweep's sweep.json)"))?;
-            Some(crate::sweep::SweepSpec::parse(&spec.to_string(), &sj)?)
-        }
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(crate::error::io_err(&sj, e)),
+    let spec = if dir.join("sweep.json").exists() {
+        Some(crate::sweep::run::read_sweep_json(dir)?.0)
+    } else {
+        None
     };
     let checks = match &spec {
         Some(s) => crate::sweep::audit::of_sweep(s, &records),

@@ -301,6 +301,15 @@ fn write_sweep_json(
     )
 }
 
+/// A sweep folder's `sweep.json`: its spec and configuration hash.
+pub fn read_sweep_json(dir: &Path) -> Result<(SweepSpec, String)> {
+    let sj = dir.join("sweep.json");
+    let v: serde_json::Value = crate::error::read_json(&sj)?;
+    let s: SweepSpec =
+        serde_json::from_value(v["spec"].clone()).map_err(|e| Error::parse(&sj, e))?;
+    Ok((s, v["config_hash"].as_str().unwrap_or_default().to_string()))
+}
+
 /// Joins shard folders into `out`: copies their trial records (and logs) and writes the report.
 /// Fails if a trial of the spec is missing or two shards disagree on the configuration.
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
@@ -316,10 +325,7 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
     let mut records: BTreeMap<usize, TrialRecord> = BTreeMap::new();
     for d in shards {
         let sj = d.join("sweep.json");
-        let v: serde_json::Value = crate::error::read_json(&sj)?;
-        let s: SweepSpec =
-            serde_json::from_value(v["spec"].clone()).map_err(|e| Error::parse(&sj, e))?;
-        let h = v["config_hash"].as_str().unwrap_or_default().to_string();
+        let (s, h) = read_sweep_json(d)?;
         if spec.as_ref().is_some_and(|x| *x != s) || hash.as_ref().is_some_and(|x| *x != h) {
             return Err(Error::invalid(
                 &sj,
