@@ -305,8 +305,19 @@ fn vision_results_regenerate_byte_identically() {
 /// converged runs every trial at dt, dt/2, dt/4 and 2x iterations through the trial door.
 #[test]
 fn convergence_study_compares_each_trial_across_settings() {
-    use graspmap::sweep::convergence::{settings, study};
+    use graspmap::sweep::convergence::{probe, settings, study, KNIFE_EDGE_REL_DT};
     let s = settings(Params::default());
+    // The knife-edge probe changes the timestep by one part in a million, and nothing else.
+    let pr = probe(Params::default()).params;
+    let rel = (pr.sim.dt / Params::default().sim.dt - 1.0) / KNIFE_EDGE_REL_DT;
+    assert!(
+        pr.sim.dt != Params::default().sim.dt && (rel - 1.0).abs() < 0.2,
+        "{rel}"
+    );
+    assert_eq!(
+        pr.sim.solver_iterations,
+        Params::default().sim.solver_iterations
+    );
     let dts: Vec<f32> = s.iter().map(|x| x.params.sim.dt).collect();
     let d0 = Params::default().sim.dt;
     assert_eq!(dts, vec![d0, d0 / 2.0, d0 / 4.0, d0]);
@@ -335,9 +346,28 @@ fn convergence_study_compares_each_trial_across_settings() {
     // The defaults' row is the sweep's own trial.
     let o = graspmap::trial::run(&models, &spec.trials()[0], &Params::default()).unwrap();
     assert_eq!(r.position_mm[0], o.comparison.unwrap().position_error_mm);
+    // The probe's row is a real run: its class is that trial's at dt×(1+1e-6).
+    let mut p = Params::default();
+    p.sim.dt = pr.sim.dt;
+    let op = graspmap::trial::run(&models, &spec.trials()[0], &p).unwrap();
+    assert_eq!(r.probe_errors.0, op.comparison.unwrap().position_error_mm);
+    assert_eq!(
+        r.knife_edge,
+        r.probe != r.classes[0]
+            || r.probe_errors
+                .0
+                .zip(r.position_mm[0])
+                .is_some_and(|(a, b)| (a - b).abs() >= 3.0)
+            || r.probe_errors
+                .1
+                .zip(r.orientation_deg[0])
+                .is_some_and(|(a, b)| (a - b).abs() >= 5.0)
+    );
     let md = st.markdown();
     assert!(
-        md.contains("| barrett/small_diameter/none/r0 |") && md.contains("dt/4"),
+        md.contains("| barrett/small_diameter/none/r0 |")
+            && md.contains("dt/4")
+            && md.contains("knife edge"),
         "{md}"
     );
 }

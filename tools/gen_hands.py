@@ -209,10 +209,11 @@ def finger_chain(u, p, parent, base_xyz, segs, radius, flex_axis, joints, mass_p
 
 # Karlsruhe choices that make it wrap (issue «Physically faithful grasps»): the index/middle MCP
 # flexes to 90 deg as the ARMAR-III fingers' J0 does (the SVH stops at 45.8 deg, which with a
-# 15 mm thick palm leaves a 66 mm can untouched by the proximal phalanges); the thumb leans 15 deg
-# towards the index side (the SVH opposition axis pitch) rather than 34 deg, and its opposition
-# turns the flexion plane up to 90 deg, so the thumb closes in front of the palm, opposed to the
-# fingers, instead of over the can's end.
+# 15 mm thick palm leaves a 66 mm can untouched by the proximal phalanges). The thumb keeps the
+# surrogate's placement: its base at (-30, 8, 30) mm, leaning 34 deg (THUMB_LEAN) beyond the index,
+# opposition up to the SVH's 0.9879 rad. The SVH's own thumb (opposition joint in front of the
+# palm at the wrist, a thenar 20 mm proud of the palm face) was measured and not adopted
+# (hands/karlsruhe/README.md, "The SVH's own thumb").
 MCP_MAX = 1.5708
 THUMB_LEAN = -0.60
 OPP_MAX = 0.9879

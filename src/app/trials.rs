@@ -302,8 +302,9 @@ pub(super) fn converge(
         println!("wrote {}", o.display());
     }
     let (c, n) = study.converged();
+    let (k, kc) = study.knife_edges();
     println!(
-        "converge '{}': {c} of {n} trials converged, {:.1} s wall",
+        "converge '{}': {c} of {n} trials converged; {k} knife edges ({kc} of them converged), {:.1} s wall",
         spec.name,
         t0.elapsed().as_secs_f64()
     );

@@ -3,6 +3,11 @@
 //! and with twice the solver iterations. A trial is converged when its outcome class — the
 //! outcome (held, dropped, missed, …), the set of real fingers in contact and the robot/human VF
 //! counts — is the same at every setting and its VF errors move less than 3 mm / 5°.
+//!
+//! A fifth run, at the timestep changed by one part in a million ([`probe`]), tells knife edges
+//! apart: a trial whose class or VF errors change under that change is decided by rounding, not
+//! by the physics, and no finer timestep settles it (its outcome is a coin toss weighted by the
+//! physics; a set of such perturbed runs would give its odds).
 
 use super::spec::SweepSpec;
 use crate::error::{Error, Result};
@@ -16,6 +21,9 @@ use std::fmt::Write;
 pub const POSITION_TOL_MM: f64 = 3.0;
 /// Largest change of the VF orientation error a converged trial may show, deg.
 pub const ORIENTATION_TOL_DEG: f64 = 5.0;
+
+/// Relative change of the timestep in the knife-edge probe.
+pub const KNIFE_EDGE_REL_DT: f32 = 1e-6;
 
 /// One setting of the study.
 #[derive(Clone, Debug, Serialize)]
@@ -54,6 +62,18 @@ pub fn settings(base: Params) -> Vec<Setting> {
     ]
 }
 
+/// The knife-edge probe: the given parameters with the timestep larger by
+/// [`KNIFE_EDGE_REL_DT`] (a few ulps of an `f32` dt: physically nothing, numerically another
+/// run).
+pub fn probe(base: Params) -> Setting {
+    let mut p = base;
+    p.sim.dt *= 1.0 + KNIFE_EDGE_REL_DT;
+    Setting {
+        label: "dt×(1+1e-6)".into(),
+        params: p,
+    }
+}
+
 /// What a trial came to at one setting: the class that must not change, and the errors.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Class {
@@ -84,6 +104,78 @@ pub struct Row {
     pub orientation_spread_deg: f64,
     /// Same class and errors within tolerance.
     pub converged: bool,
+    /// Class at the [`probe`] setting.
+    pub probe: Class,
+    /// VF position / orientation error at the probe setting, mm / deg.
+    pub probe_errors: (Option<f64>, Option<f64>),
+    /// The probe changed the class, or moved a VF error by the tolerance or more, against the
+    /// defaults: the trial sits on a knife edge.
+    pub knife_edge: bool,
+}
+
+/// What one run of a trial came to: its class and VF errors (mm, deg).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reading {
+    /// Outcome, fingers, VF counts.
+    pub class: Class,
+    /// VF position error, mm.
+    pub position_mm: Option<f64>,
+    /// VF orientation error, deg.
+    pub orientation_deg: Option<f64>,
+}
+
+impl Reading {
+    /// The reading of a trial record.
+    pub fn of(r: &TrialRecord) -> Reading {
+        Reading {
+            class: Class {
+                outcome: r.outcome.to_string(),
+                fingers: r.fingers.clone(),
+                vfs: (r.robot_vfs, r.human_vfs),
+            },
+            position_mm: r.position_error_mm,
+            orientation_deg: r.orientation_error_deg,
+        }
+    }
+}
+
+/// One trial's row from its readings at the study's settings (the defaults first) and at the
+/// probe.
+pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
+    let classes: Vec<Class> = readings.iter().map(|r| r.class.clone()).collect();
+    let position_mm: Vec<Option<f64>> = readings.iter().map(|r| r.position_mm).collect();
+    let orientation_deg: Vec<Option<f64>> = readings.iter().map(|r| r.orientation_deg).collect();
+    let same_class = classes.iter().all(|c| *c == classes[0]);
+    let (ps, os) = (spread(&position_mm), spread(&orientation_deg));
+    let converged = same_class
+        && ps.is_some_and(|p| p < POSITION_TOL_MM)
+        && os.is_some_and(|o| o < ORIENTATION_TOL_DEG);
+    let d = &readings[0];
+    let moved = |a: Option<f64>, b: Option<f64>, tol: f64| match (a, b) {
+        (Some(a), Some(b)) => (a - b).abs() >= tol,
+        (None, None) => false,
+        _ => true,
+    };
+    let knife_edge = probe.class != d.class
+        || moved(probe.position_mm, d.position_mm, POSITION_TOL_MM)
+        || moved(
+            probe.orientation_deg,
+            d.orientation_deg,
+            ORIENTATION_TOL_DEG,
+        );
+    Row {
+        id: id.to_string(),
+        classes,
+        position_mm,
+        orientation_deg,
+        same_class,
+        position_spread_mm: ps.unwrap_or(f64::NAN),
+        orientation_spread_deg: os.unwrap_or(f64::NAN),
+        converged,
+        probe: probe.class.clone(),
+        probe_errors: (probe.position_mm, probe.orientation_deg),
+        knife_edge,
+    }
 }
 
 /// The study's result.
@@ -91,6 +183,8 @@ pub struct Row {
 pub struct Study {
     /// Setting labels.
     pub settings: Vec<String>,
+    /// The probe's label.
+    pub probe: String,
     /// One row per trial, in the sweep's order.
     pub rows: Vec<Row>,
 }
@@ -117,51 +211,42 @@ pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
         .map(|t| spec.params_for(t).map(settings).map_err(Error::Usage))
         .collect::<Result<_>>()?;
     let mut sets: Vec<(String, Vec<TrialRecord>)> = Vec::new();
-    for k in 0..per_trial[0].len() {
+    let n = per_trial[0].len();
+    // The settings, then the probe.
+    for k in 0..=n {
         let jobs: Vec<(TrialSpec, Params)> = trials
             .iter()
             .zip(&per_trial)
-            .map(|(t, s)| (t.clone(), s[k].params))
+            .map(|(t, s)| {
+                let p = if k < n {
+                    s[k].params
+                } else {
+                    probe(s[0].params).params
+                };
+                (t.clone(), p)
+            })
             .collect();
         let outcomes = super::run::run_trials(models, &jobs)?;
         let records = outcomes.iter().map(|o| TrialRecord::of(o, "")).collect();
-        sets.push((per_trial[0][k].label.clone(), records));
+        let label = if k < n {
+            per_trial[0][k].label.clone()
+        } else {
+            probe(per_trial[0][0].params).label
+        };
+        sets.push((label, records));
     }
+    let probe_set = sets.pop().expect("the probe ran");
     let rows = trials
         .iter()
         .enumerate()
         .map(|(i, t)| {
-            let recs: Vec<&TrialRecord> = sets.iter().map(|(_, r)| &r[i]).collect();
-            let classes: Vec<Class> = recs
-                .iter()
-                .map(|r| Class {
-                    outcome: r.outcome.to_string(),
-                    fingers: r.fingers.clone(),
-                    vfs: (r.robot_vfs, r.human_vfs),
-                })
-                .collect();
-            let position_mm: Vec<Option<f64>> = recs.iter().map(|r| r.position_error_mm).collect();
-            let orientation_deg: Vec<Option<f64>> =
-                recs.iter().map(|r| r.orientation_error_deg).collect();
-            let same_class = classes.iter().all(|c| *c == classes[0]);
-            let (ps, os) = (spread(&position_mm), spread(&orientation_deg));
-            let converged = same_class
-                && ps.is_some_and(|p| p < POSITION_TOL_MM)
-                && os.is_some_and(|o| o < ORIENTATION_TOL_DEG);
-            Row {
-                id: t.id.clone(),
-                classes,
-                position_mm,
-                orientation_deg,
-                same_class,
-                position_spread_mm: ps.unwrap_or(f64::NAN),
-                orientation_spread_deg: os.unwrap_or(f64::NAN),
-                converged,
-            }
+            let readings: Vec<Reading> = sets.iter().map(|(_, r)| Reading::of(&r[i])).collect();
+            row(&t.id, &readings, &Reading::of(&probe_set.1[i]))
         })
         .collect();
     Ok(Study {
         settings: sets.iter().map(|(l, _)| l.clone()).collect(),
+        probe: probe_set.0,
         rows,
     })
 }
@@ -175,36 +260,54 @@ impl Study {
         )
     }
 
-    /// The table as Markdown: one row per trial, its class at each setting, the spreads.
+    /// Knife edges (the probe changed the class or a VF error), of all; and of those, how many
+    /// the criterion counted converged.
+    pub fn knife_edges(&self) -> (usize, usize) {
+        let k = self.rows.iter().filter(|r| r.knife_edge);
+        (k.clone().count(), k.filter(|r| r.converged).count())
+    }
+
+    /// The table as Markdown: one row per trial, its class at each setting and at the probe,
+    /// the spreads, converged, knife edge.
     pub fn markdown(&self) -> String {
         let mut s = String::new();
         let (c, n) = self.converged();
         let same = self.rows.iter().filter(|r| r.same_class).count();
+        let (k, kc) = self.knife_edges();
         let _ = writeln!(
             s,
-            "Convergence: {c} of {n} trials converged (same outcome, fingers in contact and VF counts at {}, and VF errors within {POSITION_TOL_MM} mm / {ORIENTATION_TOL_DEG}°); {same} of {n} keep their class.\n",
-            self.settings.join(", ")
+            "Convergence: {c} of {n} trials converged (same outcome, fingers in contact and VF counts at {}, and VF errors within {POSITION_TOL_MM} mm / {ORIENTATION_TOL_DEG}°); {same} of {n} keep their class. Knife edges: {k} of {n} change their class or a VF error by the tolerance at {} (the timestep changed by one part in 10⁶), {kc} of them among the converged.\n",
+            self.settings.join(", "),
+            self.probe
         );
+        let cell = |c: &Class, e: Option<f64>| {
+            let e = e.map(|p| format!(" {p:.1} mm")).unwrap_or_default();
+            format!(
+                " {} {} {}/{}{e} |",
+                c.outcome,
+                c.fingers.join("+"),
+                c.vfs.0,
+                c.vfs.1
+            )
+        };
         let _ = write!(s, "| trial |");
         for l in &self.settings {
             let _ = write!(s, " {l} |");
         }
-        let _ = writeln!(s, " Δpos mm | Δori deg | converged |");
-        let _ = writeln!(s, "|---|{}---|---|---|", "---|".repeat(self.settings.len()));
+        let _ = writeln!(
+            s,
+            " Δpos mm | Δori deg | converged | {} | knife edge |",
+            self.probe
+        );
+        let _ = writeln!(
+            s,
+            "|---|{}---|---|---|---|---|",
+            "---|".repeat(self.settings.len())
+        );
         for r in &self.rows {
             let _ = write!(s, "| {} |", r.id);
             for (k, c) in r.classes.iter().enumerate() {
-                let e = r.position_mm[k]
-                    .map(|p| format!(" {p:.1} mm"))
-                    .unwrap_or_default();
-                let _ = write!(
-                    s,
-                    " {} {} {}/{}{e} |",
-                    c.outcome,
-                    c.fingers.join("+"),
-                    c.vfs.0,
-                    c.vfs.1
-                );
+                s += &cell(c, r.position_mm[k]);
             }
             let f = |x: f64| {
                 if x.is_nan() {
@@ -213,13 +316,15 @@ impl Study {
                     format!("{x:.1}")
                 }
             };
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 " {} | {} | {} |",
                 f(r.position_spread_mm),
                 f(r.orientation_spread_deg),
                 if r.converged { "yes" } else { "**no**" }
             );
+            s += &cell(&r.probe, r.probe_errors.0);
+            let _ = writeln!(s, " {} |", if r.knife_edge { "**yes**" } else { "no" });
         }
         s
     }
@@ -227,7 +332,50 @@ impl Study {
 
 #[cfg(test)]
 mod tests {
-    use super::spread;
+    use super::{row, spread, Class, Reading};
+
+    fn reading(outcome: &str, fingers: &[&str], pos: Option<f64>, ori: Option<f64>) -> Reading {
+        Reading {
+            class: Class {
+                outcome: outcome.into(),
+                fingers: fingers.iter().map(|f| f.to_string()).collect(),
+                vfs: (2, 2),
+            },
+            position_mm: pos,
+            orientation_deg: ori,
+        }
+    }
+
+    #[test]
+    fn a_knife_edge_is_a_class_or_error_change_under_the_probe_converged_or_not() {
+        let held = |p, o| reading("held", &["f1", "f2"], Some(p), Some(o));
+        let four = [
+            held(10.0, 20.0),
+            held(10.5, 21.0),
+            held(11.0, 20.5),
+            held(10.2, 22.0),
+        ];
+        // Converged and steady under the probe.
+        let r = row("t", &four, &held(10.4, 21.0));
+        assert!(r.converged && !r.knife_edge);
+        // Converged, but a finger drops out at the probe: a knife edge all the same.
+        let r = row(
+            "t",
+            &four,
+            &reading("held", &["f1"], Some(10.0), Some(20.0)),
+        );
+        assert!(r.converged && r.knife_edge);
+        // The probe moves the orientation error by the tolerance: knife edge.
+        assert!(row("t", &four, &held(10.0, 25.0)).knife_edge);
+        assert!(!row("t", &four, &held(12.9, 24.9)).knife_edge);
+        // Scored at the defaults, not at the probe.
+        assert!(row("t", &four, &reading("held", &["f1", "f2"], None, None)).knife_edge);
+        // Not converged (dt/4 drops) and steady under the probe: a resolution problem, not an edge.
+        let mut moved = four.clone();
+        moved[2] = reading("dropped", &["f1", "f2"], Some(11.0), Some(20.5));
+        let r = row("t", &moved, &held(10.1, 20.1));
+        assert!(!r.converged && !r.same_class && !r.knife_edge);
+    }
 
     #[test]
     fn a_trial_never_scored_has_no_spread_and_one_scored_at_some_settings_only_has_none() {
