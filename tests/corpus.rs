@@ -278,6 +278,22 @@ fn bad_inputs_get_clear_errors_no_panic_no_hang_no_changed_input() {
             expect: vec!["repeats.json".into(), "max_trials".into()],
         },
         Case {
+            name: "a repeat jitter of half a metre",
+            args: sweep(
+                "jitter.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"repeats":3,"repeat_jitter":{"position_m":0.5}}"#,
+            ),
+            expect: vec!["jitter.json".into(), "repeat_jitter.position_m".into()],
+        },
+        Case {
+            name: "a repeat jitter with one repeat (nothing to jitter)",
+            args: sweep(
+                "jitter1.json",
+                r#"{"version":1,"name":"d","hands":["barrett"],"scenes":["pinch"],"repeat_jitter":{"yaw_deg":1}}"#,
+            ),
+            expect: vec!["jitter1.json".into(), "repeats >= 2".into()],
+        },
+        Case {
             name: "a trillion random draws",
             args: sweep(
                 "random.json",

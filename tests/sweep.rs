@@ -350,3 +350,65 @@ fn the_report_counts_what_it_averages() {
         .collect();
     assert!(svg.contains(&format!(">{label}<")), "figure lacks {label}");
 }
+
+/// Repeats are copies of a deterministic trial unless `repeat_jitter` perturbs the believed
+/// pose of repeats 1, 2, …: repeat 0 stays the condition itself, the others differ from it and
+/// from each other within the jitter, drawn from the seed (the same spec, the same draws).
+#[test]
+fn repeat_jitter_perturbs_later_repeats_within_bounds_and_reaches_the_trial() {
+    let parse = |jitter: serde_json::Value| {
+        let text = serde_json::json!({
+            "version": 1, "name": "jit", "hands": ["barrett"], "scenes": ["pinch"],
+            "include_no_error": true, "rho_m": [0.05], "directions": 1, "seed": 5,
+            "repeats": 3, "repeat_jitter": jitter, "hold_test": false
+        })
+        .to_string();
+        SweepSpec::parse(&text, Path::new("jit.json")).unwrap()
+    };
+    let plain = parse(serde_json::json!({})).trials();
+    assert!(plain
+        .chunks(3)
+        .all(|c| c.iter().all(|t| t.object_error == c[0].object_error)));
+    let s = parse(serde_json::json!({"position_m": 0.001, "yaw_deg": 0.5}));
+    let t = s.trials();
+    assert_eq!(t, s.trials(), "the draws come from the seed");
+    assert_eq!(t.len(), 6);
+    for (c, p) in t.chunks(3).zip(plain.chunks(3)) {
+        assert_eq!(
+            c[0].object_error, p[0].object_error,
+            "repeat 0 is the condition"
+        );
+        let xy = |e: &graspmap::execute::ObjectError| {
+            (e.rho_m * e.beta_rad.cos(), e.rho_m * e.beta_rad.sin())
+        };
+        let (x0, y0) = xy(&p[0].object_error);
+        for r in &c[1..] {
+            let (x, y) = xy(&r.object_error);
+            let d = (x - x0).hypot(y - y0);
+            let dyaw = (r.object_error.yaw_rad - p[0].object_error.yaw_rad).to_degrees();
+            assert!(d > 0.0 && d <= 0.001 + 1e-12, "{d}");
+            assert!(dyaw.abs() <= 0.5 + 1e-9 && dyaw != 0.0, "{dyaw}");
+        }
+        assert_ne!(c[1].object_error, c[2].object_error);
+    }
+    // The jitter reaches the physics: a jittered perfect-data repeat ends elsewhere.
+    let d = setup("sweep_jitter");
+    let mut one = parse(serde_json::json!({"position_m": 0.002}));
+    one.rho_m.clear();
+    one.repeats = 2;
+    run_sweep(&cfg(one, d.join("out"), 1, false)).unwrap();
+    let mut recs = graspmap::sweep::compare::read_records(&d.join("out")).unwrap();
+    recs.sort_by_key(|r| r.plan.repeat);
+    assert_eq!(recs.len(), 2);
+    assert_eq!(
+        recs[0].plan.object_error,
+        graspmap::execute::ObjectError::NONE
+    );
+    assert!(recs[1].plan.object_error.rho_m > 0.0);
+    assert!(
+        recs[0].position_error_mm != recs[1].position_error_mm || recs[0].steps != recs[1].steps,
+        "{:?} vs {:?}",
+        (recs[0].position_error_mm, recs[0].steps),
+        (recs[1].position_error_mm, recs[1].steps)
+    );
+}

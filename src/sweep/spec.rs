@@ -28,6 +28,53 @@ pub struct RandomDraws {
     pub yaw_max_deg: f64,
 }
 
+/// Small random changes of the believed object pose for repeats 1, 2, … of every condition
+/// (repeat 0 is never changed). The physics is deterministic, so without them repeats are
+/// copies; with them, a trial that sits on a knife edge (docs/convergence.md) shows its odds:
+/// held in k of n repeats.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RepeatJitter {
+    /// Extra position error, uniform over a disc of this radius in the table plane, m.
+    #[serde(default)]
+    pub position_m: f64,
+    /// Extra yaw error, uniform in ±this, deg.
+    #[serde(default)]
+    pub yaw_deg: f64,
+}
+
+impl RepeatJitter {
+    /// No jitter (the default; not written to sweep.json).
+    pub fn is_none(&self) -> bool {
+        self.position_m == 0.0 && self.yaw_deg == 0.0
+    }
+
+    /// `err` with the jitter drawn for trial `id` of a sweep seeded `seed` added (position in
+    /// the plane as a vector, yaw as an angle).
+    pub fn apply(&self, err: ObjectError, seed: u64, id: &str) -> ObjectError {
+        let mut sd = fnv1a(&[&seed.to_le_bytes(), id.as_bytes(), b"jitter"]);
+        let r = unit(&mut sd).sqrt() * self.position_m;
+        let a = unit(&mut sd) * 2.0 * std::f64::consts::PI;
+        let dyaw = (unit(&mut sd) * 2.0 - 1.0) * self.yaw_deg.to_radians();
+        let x = err.rho_m * err.beta_rad.cos() + r * a.cos();
+        let y = err.rho_m * err.beta_rad.sin() + r * a.sin();
+        let rho = x.hypot(y);
+        ObjectError {
+            rho_m: rho,
+            beta_rad: if rho > 0.0 {
+                y.atan2(x).rem_euclid(2.0 * std::f64::consts::PI)
+            } else {
+                0.0
+            },
+            yaw_rad: err.yaw_rad + dyaw,
+        }
+    }
+}
+
+/// Largest repeat jitter: a perturbation, not a pose error (those are conditions).
+const MAX_JITTER_M: f64 = 0.01;
+const MAX_JITTER_DEG: f64 = 5.0;
+
 /// A sweep spec.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -61,6 +108,9 @@ pub struct SweepSpec {
     /// Repetitions.
     #[serde(default = "one")]
     pub repeats: u32,
+    /// Believed-pose jitter of repeats 1, 2, … (none by default).
+    #[serde(default, skip_serializing_if = "RepeatJitter::is_none")]
+    pub repeat_jitter: RepeatJitter,
     /// Sweep seed.
     #[serde(default)]
     pub seed: u64,
@@ -163,6 +213,25 @@ impl SweepSpec {
         }
         if s.repeats == 0 {
             return bad("repeats", "must be >= 1".into());
+        }
+        let j = &s.repeat_jitter;
+        if !(j.position_m.is_finite() && (0.0..=MAX_JITTER_M).contains(&j.position_m)) {
+            return bad(
+                "repeat_jitter.position_m",
+                format!("must be in [0, {MAX_JITTER_M}] m, got {}", j.position_m),
+            );
+        }
+        if !(j.yaw_deg.is_finite() && (0.0..=MAX_JITTER_DEG).contains(&j.yaw_deg)) {
+            return bad(
+                "repeat_jitter.yaw_deg",
+                format!("must be in [0, {MAX_JITTER_DEG}] deg, got {}", j.yaw_deg),
+            );
+        }
+        if !j.is_none() && s.repeats < 2 {
+            return bad(
+                "repeat_jitter",
+                "needs repeats >= 2 (repeat 0 is never jittered)".into(),
+            );
         }
         // The name becomes a folder under results/: one plain path segment, never `.`/`..`.
         let plain = |c: char| c.is_ascii_alphanumeric() || "-_.".contains(c);
@@ -422,6 +491,11 @@ impl SweepSpec {
                         for r in 0..self.repeats {
                             let id = format!("{h}/{s}/{label}{params}/r{r}");
                             let seed = fnv1a(&[&self.seed.to_le_bytes(), id.as_bytes()]);
+                            let object_error = if r == 0 || self.repeat_jitter.is_none() {
+                                *err
+                            } else {
+                                self.repeat_jitter.apply(*err, self.seed, &id)
+                            };
                             out.push(TrialSpec {
                                 index: out.len(),
                                 id,
@@ -429,7 +503,7 @@ impl SweepSpec {
                                 scene: s.clone(),
                                 condition: label.clone(),
                                 class: class.clone(),
-                                object_error: *err,
+                                object_error,
                                 repeat: r,
                                 seed,
                                 hold_test: self.hold_test,
