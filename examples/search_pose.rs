@@ -22,6 +22,14 @@ fn main() {
     let xsteps: Vec<f32> = std::env::var("XSTEPS")
         .map(|v| v.split(',').map(|s| s.parse().unwrap()).collect())
         .unwrap_or_else(|_| steps.clone());
+    let ensemble: usize = std::env::var("ENSEMBLE").map_or(1, |v| v.parse().unwrap());
+    let jitter = graspmap::sweep::spec::RepeatJitter {
+        position_m: 0.0005,
+        yaw_deg: 0.5,
+    };
+    let none = graspmap::execute::ObjectError::NONE;
+    let mut runs = vec![(1.0f32, none), (2.0, none)];
+    runs.extend((1..ensemble).map(|k| (1.0, jitter.apply(none, 2008, &k.to_string()))));
     let mut results = vec![];
     {
         assert_eq!(a[1], "robot", "usage: search_pose robot HAND SCENE");
@@ -36,14 +44,16 @@ fn main() {
                 for &z in &zsteps {
                     let e = hand.mapping.get_mut(&sc.grasp).unwrap();
                     e.grasp_centre_m = [base[0] + x, base[1] + y, base[2] + z];
-                    let spec = TrialSpec::single(&hand.name, &sc.name, Default::default(), 0, true);
                     // Scored at the default timestep and at half of it: a placement counts
-                    // only if its outcome survives halving dt.
+                    // only if its outcome survives halving dt. ENSEMBLE=N adds N−1 runs whose
+                    // believed pose is jittered (0.5 mm, 0.5°, as sweeps/ensemble.json): a
+                    // placement on a knife edge shows it.
                     let mut score = 0;
                     let mut fingers = Vec::new();
                     let mut worst_shove = 0.0f32;
                     let mut detail = String::new();
-                    for div in [1.0, 2.0] {
+                    for &(div, err) in &runs {
+                        let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, true);
                         let sim = SimParams {
                             dt: sim.dt / div,
                             ..sim
@@ -76,13 +86,27 @@ fn main() {
                             .iter()
                             .filter(|(b, _)| b.as_str() != "object")
                             .fold(0.0f32, |a, (_, &f)| a.max(f));
-                        detail += &format!(
-                            " | dt/{div}: {} pen [{}] mm shove {:.1} mm fixture {:.0} N",
-                            if held { "held" } else { "NOT held" },
-                            pen.join(", "),
-                            shove * 1e3,
-                            fix
-                        );
+                        if ensemble > 1 {
+                            // Compact: H(eld)/d(ropped), shove mm, fingers when they differ.
+                            detail += &format!(
+                                " {}{:.1}{}",
+                                if held { "H" } else { "d" },
+                                shove * 1e3,
+                                if !fingers.is_empty() && fingers != f {
+                                    "*"
+                                } else {
+                                    ""
+                                }
+                            );
+                        } else {
+                            detail += &format!(
+                                " | dt/{div}: {} pen [{}] mm shove {:.1} mm fixture {:.0} N",
+                                if held { "held" } else { "NOT held" },
+                                pen.join(", "),
+                                shove * 1e3,
+                                fix
+                            );
+                        }
                         score -= deep as i32 * 3;
                         // No hand–fixture force above the arm's limit (same issue).
                         score -= (fix > sim.arm_force_limit_n) as i32 * 3;
