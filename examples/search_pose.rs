@@ -1,6 +1,8 @@
 // Grid search for scene/mapping placement data (development aid, not part of the harness).
 // (human palm placements: examples/tune_human.rs)
 // robot:  search_pose robot HAND SCENE       -> grasp centre (x, y, delta) of the hand's mapping entry
+// env: STEPS / XSTEPS / ZSTEPS comma-separated offsets (m) of y / x / delta; ENSEMBLE=N adds
+// N-1 runs at dt with the believed pose jittered (0.5 mm, 0.5 deg) to the dt and dt/2 runs.
 use graspmap::execute::{run_trial, ControllerParams, TrialSpec};
 use graspmap::model::{HandModel, Scene};
 use graspmap::sim::SimParams;
