@@ -145,7 +145,7 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
         ),
         check(
             &perfect,
-            "every human VF matched by a robot VF (in at least 10 of 12)".into(),
+            "every human VF matched by a robot VF (in at least 10 of every 12)".into(),
             "perfect data",
             10.0 / 12.0,
             Box::new(move |r| {
