@@ -69,7 +69,7 @@ pub fn probe(base: Params) -> Setting {
     let mut p = base;
     p.sim.dt *= 1.0 + KNIFE_EDGE_REL_DT;
     Setting {
-        label: "dt×(1+1e-6)".into(),
+        label: format!("dt×(1+{KNIFE_EDGE_REL_DT:e})"),
         params: p,
     }
 }
