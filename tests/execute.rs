@@ -41,9 +41,6 @@ fn perfect_data(hand_name: &str, skip: &[&str]) {
     perfect_data_on(hand_name, &scenes);
 }
 
-/// Perfect-data trials whose object still moves 10 mm or more while the hand closes.
-const KNOWN_SHOVES: [&str; 1] = ["karlsruhe/large_diameter"];
-
 fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
     let hand = load_hand(hand_name);
     let limit = SimParams::default().arm_force_limit_n;
@@ -76,7 +73,7 @@ fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
             );
         }
         assert!(
-            t.physics.object_displacement_close_m < 0.01 || KNOWN_SHOVES.contains(&what.as_str()),
+            t.physics.object_displacement_close_m < 0.01,
             "{what}: the object moved {:.1} mm while the hand closed",
             t.physics.object_displacement_close_m * 1e3
         );
