@@ -350,16 +350,19 @@ fn convergence_study_compares_each_trial_across_settings() {
     let mut p = Params::default();
     p.sim.dt = pr.sim.dt;
     let op = graspmap::trial::run(&models, &spec.trials()[0], &p).unwrap();
-    assert_eq!(r.probe_errors.0, op.comparison.unwrap().position_error_mm);
+    assert_eq!(
+        r.probe.position_mm,
+        op.comparison.unwrap().position_error_mm
+    );
     assert_eq!(
         r.knife_edge,
-        r.probe != r.classes[0]
-            || r.probe_errors
-                .0
+        r.probe.class != r.classes[0]
+            || r.probe
+                .position_mm
                 .zip(r.position_mm[0])
                 .is_some_and(|(a, b)| (a - b).abs() >= 3.0)
-            || r.probe_errors
-                .1
+            || r.probe
+                .orientation_deg
                 .zip(r.orientation_deg[0])
                 .is_some_and(|(a, b)| (a - b).abs() >= 5.0)
     );

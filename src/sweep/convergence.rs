@@ -104,17 +104,15 @@ pub struct Row {
     pub orientation_spread_deg: f64,
     /// Same class and errors within tolerance.
     pub converged: bool,
-    /// Class at the [`probe`] setting.
-    pub probe: Class,
-    /// VF position / orientation error at the probe setting, mm / deg.
-    pub probe_errors: (Option<f64>, Option<f64>),
+    /// Class and VF errors at the [`probe`] setting.
+    pub probe: Reading,
     /// The probe changed the class, or moved a VF error by the tolerance or more, against the
     /// defaults: the trial sits on a knife edge.
     pub knife_edge: bool,
 }
 
 /// What one run of a trial came to: its class and VF errors (mm, deg).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct Reading {
     /// Outcome, fingers, VF counts.
     pub class: Class,
@@ -172,8 +170,7 @@ pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
         position_spread_mm: ps.unwrap_or(f64::NAN),
         orientation_spread_deg: os.unwrap_or(f64::NAN),
         converged,
-        probe: probe.class.clone(),
-        probe_errors: (probe.position_mm, probe.orientation_deg),
+        probe: probe.clone(),
         knife_edge,
     }
 }
@@ -205,35 +202,28 @@ pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
     if trials.is_empty() {
         return Err(Error::Usage("the sweep has no trials".into()));
     }
-    // Each trial's own settings (a grid may vary dt); the labels are the same for all.
+    // Each trial's own settings (a grid may vary dt), the probe last; the labels are the same
+    // for all.
     let per_trial: Vec<Vec<Setting>> = trials
         .iter()
-        .map(|t| spec.params_for(t).map(settings).map_err(Error::Usage))
+        .map(|t| {
+            spec.params_for(t).map_err(Error::Usage).map(|p| {
+                let mut s = settings(p);
+                s.push(probe(p));
+                s
+            })
+        })
         .collect::<Result<_>>()?;
     let mut sets: Vec<(String, Vec<TrialRecord>)> = Vec::new();
-    let n = per_trial[0].len();
-    // The settings, then the probe.
-    for k in 0..=n {
+    for k in 0..per_trial[0].len() {
         let jobs: Vec<(TrialSpec, Params)> = trials
             .iter()
             .zip(&per_trial)
-            .map(|(t, s)| {
-                let p = if k < n {
-                    s[k].params
-                } else {
-                    probe(s[0].params).params
-                };
-                (t.clone(), p)
-            })
+            .map(|(t, s)| (t.clone(), s[k].params))
             .collect();
         let outcomes = super::run::run_trials(models, &jobs)?;
         let records = outcomes.iter().map(|o| TrialRecord::of(o, "")).collect();
-        let label = if k < n {
-            per_trial[0][k].label.clone()
-        } else {
-            probe(per_trial[0][0].params).label
-        };
-        sets.push((label, records));
+        sets.push((per_trial[0][k].label.clone(), records));
     }
     let probe_set = sets.pop().expect("the probe ran");
     let rows = trials
@@ -323,7 +313,7 @@ impl Study {
                 f(r.orientation_spread_deg),
                 if r.converged { "yes" } else { "**no**" }
             );
-            s += &cell(&r.probe, r.probe_errors.0);
+            s += &cell(&r.probe.class, r.probe.position_mm);
             let _ = writeln!(s, " {} |", if r.knife_edge { "**yes**" } else { "no" });
         }
         s
