@@ -271,7 +271,9 @@ pub enum Command {
     },
     /// Convergence study: every trial of a sweep (default: the embedded default sweep) at its
     /// parameters, dt/2, dt/4 and 2x solver iterations; prints which trials keep their outcome
-    /// class (outcome, fingers in contact, VF counts) with VF errors within 3 mm / 5 deg.
+    /// class (outcome, fingers in contact, VF counts) with VF errors within 3 mm / 5 deg, then
+    /// whether each ensemble (the repeats of a condition, `repeat_jitter`) and each hand x scene
+    /// keeps its held and scored counts and mean VF errors (docs/convergence.md).
     Converge {
         /// Sweep spec (default: the embedded sweeps/default.json).
         spec: Option<PathBuf>,

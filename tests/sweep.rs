@@ -412,3 +412,42 @@ fn repeat_jitter_perturbs_later_repeats_within_bounds_and_reaches_the_trial() {
         (recs[1].position_error_mm, recs[1].steps)
     );
 }
+
+/// Every sweep shipped in sweeps/ loads, names hands and scenes that exist, and expands to
+/// unique trial ids; the ensemble sweeps repeat every condition with its jitter.
+#[test]
+fn every_shipped_sweep_loads_and_expands() {
+    let mut n = 0;
+    for e in std::fs::read_dir(repo().join("sweeps")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("json") {
+            continue;
+        }
+        let s = SweepSpec::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        for h in &s.hands {
+            assert!(
+                repo().join("hands").join(h).is_dir(),
+                "{}: {h}",
+                p.display()
+            );
+        }
+        for sc in &s.scenes {
+            let f = repo().join("scenes").join(format!("{sc}.json"));
+            assert!(f.is_file(), "{}: {sc}", p.display());
+        }
+        let t = s.trials();
+        assert!(!t.is_empty(), "{}", p.display());
+        let mut ids: Vec<&str> = t.iter().map(|t| t.id.as_str()).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), t.len(), "{}", p.display());
+        if !s.repeat_jitter.is_none() {
+            assert!(s.repeats >= 2, "{}", p.display());
+            assert_eq!(t.len() % s.repeats as usize, 0);
+        }
+        n += 1;
+    }
+    assert!(n >= 6, "{n} sweeps");
+    let e = SweepSpec::load(&repo().join("sweeps/ensemble_default.json")).unwrap();
+    assert_eq!(e.trials().len(), 84 * 5);
+}

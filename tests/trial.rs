@@ -366,7 +366,24 @@ fn convergence_study_compares_each_trial_across_settings() {
                 .zip(r.orientation_deg[0])
                 .is_some_and(|(a, b)| (a - b).abs() >= 5.0)
     );
+    // The hand x scene group counts the rows it holds: one trial, held where its class says.
+    let hs = st.hand_scenes();
+    assert_eq!(
+        (hs.len(), hs[0].key.as_str(), hs[0].runs),
+        (1, "barrett/small_diameter", 1)
+    );
+    let held: Vec<usize> = r
+        .classes
+        .iter()
+        .map(|c| (c.outcome == "held") as usize)
+        .collect();
+    assert_eq!(hs[0].held, held);
+    assert!(st.ensembles().is_empty(), "one repeat is no ensemble");
     let md = st.markdown();
+    assert!(
+        md.contains("By hand × scene") && !md.contains("Ensembles:"),
+        "{md}"
+    );
     assert!(
         md.contains("| barrett/small_diameter/none/r0 |")
             && md.contains("dt/4")

@@ -303,9 +303,19 @@ pub(super) fn converge(
     }
     let (c, n) = study.converged();
     let (k, kc) = study.knife_edges();
+    let agree = |g: &[crate::sweep::convergence::Group]| {
+        format!("{} of {}", g.iter().filter(|g| g.agrees).count(), g.len())
+    };
+    let ens = study.ensembles();
+    let ens = if ens.is_empty() {
+        String::new()
+    } else {
+        format!("; ensembles agree {}", agree(&ens))
+    };
     println!(
-        "converge '{}': {c} of {n} trials converged; {k} knife edges ({kc} of them converged), {:.1} s wall",
+        "converge '{}': {c} of {n} trials converged; {k} knife edges ({kc} of them converged){ens}; hand x scene rows agree {}, {:.1} s wall",
         spec.name,
+        agree(&study.hand_scenes()),
         t0.elapsed().as_secs_f64()
     );
     Ok((c < n) as i32)

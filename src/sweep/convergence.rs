@@ -8,6 +8,11 @@
 //! apart: a trial whose class or VF errors change under that change is decided by rounding, not
 //! by the physics, and no finer timestep settles it (its outcome is a coin toss weighted by the
 //! physics; a set of such perturbed runs would give its odds).
+//!
+//! Such a set is an ensemble (a sweep's `repeats` with `repeat_jitter`), and [`Group`] judges
+//! it: a condition's ensemble, or every trial of one hand × scene (what a report row averages),
+//! agrees across the settings when its held and scored counts stay within binomial noise
+//! ([`count_tolerance`]) and its mean VF errors within 3 mm / 5°.
 
 use super::spec::SweepSpec;
 use crate::error::{Error, Result};
@@ -241,7 +246,151 @@ pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
     })
 }
 
+/// A group of trials across the settings, judged by what its runs come to together: the
+/// repeats of one condition (an ensemble, `repeat_jitter`) or every trial of one hand × scene.
+/// A chaotic grasp can change its class between single runs at any resolution (a knife edge);
+/// what a sweep's tables report — how often it holds, how far off on average — is converged when
+/// those rates and means do not move with the resolution.
+#[derive(Clone, Debug, Serialize)]
+pub struct Group {
+    /// The condition (trial id without its repeat) or `hand/scene`.
+    pub key: String,
+    /// Trials in the group.
+    pub runs: usize,
+    /// Trials held, per setting.
+    pub held: Vec<usize>,
+    /// Trials scored (a VF error: the hand touched), per setting.
+    pub scored: Vec<usize>,
+    /// Mean VF position error of the scored trials, per setting, mm.
+    pub mean_position_mm: Vec<Option<f64>>,
+    /// Mean VF orientation error of the scored trials, per setting, deg.
+    pub mean_orientation_deg: Vec<Option<f64>>,
+    /// Held and scored counts within [`count_tolerance`] of the defaults' at every setting, and
+    /// the means within 3 mm / 5° of the defaults' (or scored at no setting).
+    pub agrees: bool,
+    /// What moved when it does not agree: `held`, `scored`, `position`, `orientation`.
+    pub moved: Vec<&'static str>,
+}
+
+/// How far a count of `n` trials may move between two settings and still agree: two standard
+/// deviations of the difference of two independent binomial counts at their pooled rate, at
+/// least one trial. In a group of 10, held 10 and 9 agree (tolerance 1.9), 10 and 6 do not
+/// (3.6); 5 and 9 agree (4.1: ten runs cannot tell 50 % from 90 % apart, which is why the
+/// table gives n).
+pub fn count_tolerance(a: usize, b: usize, n: usize) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let p = (a + b) as f64 / (2 * n) as f64;
+    (2.0 * (2.0 * n as f64 * p * (1.0 - p)).sqrt()).max(1.0)
+}
+
+fn group_of(key: String, rows: &[&Row]) -> Group {
+    let settings = rows[0].classes.len();
+    let runs = rows.len();
+    let mut held = vec![0; settings];
+    let mut scored = vec![0; settings];
+    let mut mean_position_mm = vec![None; settings];
+    let mut mean_orientation_deg = vec![None; settings];
+    for k in 0..settings {
+        held[k] = rows
+            .iter()
+            .filter(|r| r.classes[k].outcome == "held")
+            .count();
+        let pos: Vec<f64> = rows.iter().filter_map(|r| r.position_mm[k]).collect();
+        let ori: Vec<f64> = rows.iter().filter_map(|r| r.orientation_deg[k]).collect();
+        scored[k] = pos.len();
+        let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        mean_position_mm[k] = mean(&pos);
+        mean_orientation_deg[k] = mean(&ori);
+    }
+    let counts_agree = |c: &[usize]| {
+        c.iter()
+            .all(|&x| (x as f64 - c[0] as f64).abs() <= count_tolerance(x, c[0], runs))
+    };
+    let means_agree = |m: &[Option<f64>], tol: f64| {
+        m.iter().all(|x| match (x, m[0]) {
+            (Some(a), Some(b)) => (a - b).abs() < tol,
+            (None, None) => true,
+            // Scored at one setting, at no trial of the other: the scored counts differ by
+            // every trial scored, which the count test has judged.
+            _ => true,
+        })
+    };
+    let moved: Vec<&'static str> = [
+        ("held", counts_agree(&held)),
+        ("scored", counts_agree(&scored)),
+        ("position", means_agree(&mean_position_mm, POSITION_TOL_MM)),
+        (
+            "orientation",
+            means_agree(&mean_orientation_deg, ORIENTATION_TOL_DEG),
+        ),
+    ]
+    .into_iter()
+    .filter(|(_, ok)| !ok)
+    .map(|(w, _)| w)
+    .collect();
+    let agrees = moved.is_empty();
+    Group {
+        key,
+        runs,
+        held,
+        scored,
+        mean_position_mm,
+        mean_orientation_deg,
+        agrees,
+        moved,
+    }
+}
+
+/// The condition of a trial id: the id without its `/rN` repeat.
+fn condition_of(id: &str) -> String {
+    match id.rsplit_once('/') {
+        Some((c, r)) if r.starts_with('r') && r[1..].parse::<u32>().is_ok() => c.to_string(),
+        _ => id.to_string(),
+    }
+}
+
+/// `hand/scene` of a trial id.
+fn hand_scene_of(id: &str) -> String {
+    id.splitn(3, '/').take(2).collect::<Vec<_>>().join("/")
+}
+
 impl Study {
+    /// The rows grouped by `key` of their ids, in order of first appearance.
+    pub fn groups(&self, key: impl Fn(&str) -> String) -> Vec<Group> {
+        let mut keys: Vec<String> = Vec::new();
+        let mut members: Vec<Vec<&Row>> = Vec::new();
+        for r in &self.rows {
+            let k = key(&r.id);
+            match keys.iter().position(|x| *x == k) {
+                Some(i) => members[i].push(r),
+                None => {
+                    keys.push(k);
+                    members.push(vec![r]);
+                }
+            }
+        }
+        keys.into_iter()
+            .zip(&members)
+            .map(|(k, m)| group_of(k, m))
+            .collect()
+    }
+
+    /// Ensembles: the repeats of each condition together (empty when no condition repeats).
+    pub fn ensembles(&self) -> Vec<Group> {
+        let g = self.groups(condition_of);
+        if g.iter().all(|g| g.runs < 2) {
+            return Vec::new();
+        }
+        g
+    }
+
+    /// Every trial of one hand × scene together: what a sweep's table row reports.
+    pub fn hand_scenes(&self) -> Vec<Group> {
+        self.groups(hand_scene_of)
+    }
+
     /// Trials converged, of all.
     pub fn converged(&self) -> (usize, usize) {
         (
@@ -316,13 +465,59 @@ impl Study {
             s += &cell(&r.probe.class, r.probe.position_mm);
             let _ = writeln!(s, " {} |", if r.knife_edge { "**yes**" } else { "no" });
         }
+        let ens = self.ensembles();
+        if !ens.is_empty() {
+            let a = ens.iter().filter(|g| g.agrees).count();
+            let _ = writeln!(
+                s,
+                "\nEnsembles: the repeats of each condition together. {a} of {} conditions agree at every setting (held and scored counts within two standard deviations of a binomial difference, at least 1; mean VF errors within {POSITION_TOL_MM} mm / {ORIENTATION_TOL_DEG}°).\n",
+                ens.len()
+            );
+            self.group_table(&mut s, "condition", &ens);
+        }
+        let hs = self.hand_scenes();
+        if hs.len() == ens.len() {
+            return s; // one condition per hand × scene: the same table again
+        }
+        let a = hs.iter().filter(|g| g.agrees).count();
+        let _ = writeln!(
+            s,
+            "\nBy hand × scene: every trial of one hand and scene together, as a sweep's report row counts them. {a} of {} agree at every setting (same test).\n",
+            hs.len()
+        );
+        self.group_table(&mut s, "hand / scene", &hs);
         s
+    }
+
+    fn group_table(&self, s: &mut String, what: &str, groups: &[Group]) {
+        let _ = write!(s, "| {what} | n |");
+        for l in &self.settings {
+            let _ = write!(s, " {l} |");
+        }
+        let _ = writeln!(s, " agrees |");
+        let _ = writeln!(s, "|---|---|{}---|", "---|".repeat(self.settings.len()));
+        for g in groups {
+            let _ = write!(s, "| {} | {} |", g.key, g.runs);
+            for k in 0..g.held.len() {
+                let m = match (g.mean_position_mm[k], g.mean_orientation_deg[k]) {
+                    (Some(p), Some(o)) => format!(", {p:.1} mm / {o:.1}°"),
+                    _ => String::new(),
+                };
+                let _ = write!(s, " held {} scored {}{m} |", g.held[k], g.scored[k]);
+            }
+            let verdict = if g.agrees {
+                "yes".to_string()
+            } else {
+                format!("**no** ({})", g.moved.join(", "))
+            };
+            let _ = writeln!(s, " {verdict} |");
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{row, spread, Class, Reading};
+    use super::{condition_of, count_tolerance, hand_scene_of, row, spread, Class, Reading, Study};
 
     fn reading(outcome: &str, fingers: &[&str], pos: Option<f64>, ori: Option<f64>) -> Reading {
         Reading {
@@ -377,5 +572,86 @@ mod tests {
             spread(&[Some(1.0), Some(4.0), Some(2.0), Some(1.5)]),
             Some(3.0)
         );
+    }
+
+    #[test]
+    fn groups_judge_rates_and_means_not_single_runs() {
+        assert_eq!(condition_of("barrett/pinch/none/r3"), "barrett/pinch/none");
+        assert_eq!(
+            condition_of("barrett/pinch/none/rx"),
+            "barrett/pinch/none/rx"
+        );
+        assert_eq!(
+            hand_scene_of("barrett/pinch/rho50mm_beta0deg/r0"),
+            "barrett/pinch"
+        );
+        assert!((count_tolerance(10, 9, 10) - 1.949).abs() < 1e-3);
+        assert!(count_tolerance(10, 10, 10) == 1.0 && count_tolerance(0, 0, 10) == 1.0);
+        assert!(count_tolerance(10, 6, 10) < 4.0 && count_tolerance(5, 9, 10) > 4.0);
+        let held = |p: f64| reading("held", &["f1", "f2"], Some(p), Some(20.0));
+        let dropped = |p: f64| reading("dropped", &["f1"], Some(p), Some(20.0));
+        // Ten repeats of one condition: at dt/2 two runs flip to dropped and the errors move by
+        // 1 mm — no single run converges in class, but the ensemble agrees.
+        let mut rows = Vec::new();
+        for i in 0..10 {
+            let a = held(10.0);
+            let b = if i < 2 { dropped(11.0) } else { held(11.0) };
+            rows.push(row(&format!("h/s/none/r{i}"), &[a.clone(), b], &a));
+        }
+        // A second condition: held at the defaults, dropped in 8 of 10 at dt/2.
+        for i in 0..10 {
+            let a = held(5.0);
+            let b = if i < 8 { dropped(5.0) } else { held(5.0) };
+            rows.push(row(
+                &format!("h/s/rho50mm_beta0deg/r{i}"),
+                &[a.clone(), b],
+                &a,
+            ));
+        }
+        let st = Study {
+            settings: vec!["defaults".into(), "dt/2".into()],
+            probe: "p".into(),
+            rows,
+        };
+        let e = st.ensembles();
+        assert_eq!(e.len(), 2);
+        assert_eq!((e[0].runs, e[0].held.clone()), (10, vec![10, 8]));
+        assert!(e[0].agrees, "{:?}", e[0]);
+        assert_eq!(e[1].held, vec![10, 2]);
+        assert!(!e[1].agrees && e[1].moved == ["held"], "{:?}", e[1].moved);
+        // One hand × scene of 20 trials: 20 vs 10 held does not agree.
+        let hs = st.hand_scenes();
+        assert_eq!(
+            (hs.len(), hs[0].runs, hs[0].held.clone()),
+            (1, 20, vec![20, 10])
+        );
+        assert!(!hs[0].agrees);
+        // Means beyond the tolerance: 3 mm moved on average fails, scored counts equal.
+        let rows: Vec<_> = (0..4)
+            .map(|i| {
+                row(
+                    &format!("h/s/none/r{i}"),
+                    &[held(10.0), held(13.0)],
+                    &held(10.0),
+                )
+            })
+            .collect();
+        let st = Study {
+            settings: vec!["a".into(), "b".into()],
+            probe: "p".into(),
+            rows,
+        };
+        assert_eq!(st.ensembles()[0].moved, ["position"]);
+        assert!(st.markdown().contains("0 of 1 conditions agree"));
+        assert!(st.markdown().contains("**no** (position)"));
+        // Without repeats there are no ensembles, and the markdown has no ensemble table.
+        let one = Study {
+            settings: vec!["a".into(), "b".into()],
+            probe: "p".into(),
+            rows: vec![row("h/s/none/r0", &[held(1.0), held(1.0)], &held(1.0))],
+        };
+        assert!(one.ensembles().is_empty());
+        assert!(!one.markdown().contains("Ensembles:"));
+        assert!(one.markdown().contains("1 of 1 agree"));
     }
 }
