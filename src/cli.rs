@@ -280,6 +280,10 @@ pub enum Command {
         /// Also write the table (Markdown) here.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also write the study as JSON here: settings, every trial's row (class, VF errors per
+        /// setting, probe, verdicts), the ensembles and the hand x scene groups.
+        #[arg(long)]
+        json: Option<PathBuf>,
         /// Scenes folder.
         #[arg(long, default_value = "scenes")]
         scenes_dir: PathBuf,

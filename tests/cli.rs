@@ -471,6 +471,85 @@ fn converge_refuses_to_overwrite_its_spec() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("is the sweep spec"), "{err}");
     assert_eq!(std::fs::read(&spec).unwrap(), before);
+    let (code, _, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--json",
+        spec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--json") && err.contains("is the sweep spec"),
+        "{err}"
+    );
+    let t = d.join("t.md");
+    let (code, _, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--out",
+        t.to_str().unwrap(),
+        "--json",
+        t.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is also --out"), "{err}");
+    assert_eq!(std::fs::read(&spec).unwrap(), before);
+    assert!(!t.exists());
+}
+
+/// `converge --json` writes the study a program can read: each trial's class per setting, the
+/// verdicts, and the hand x scene group counting the same runs as the table.
+#[test]
+fn converge_writes_the_study_as_json() {
+    let d = setup("cli_converge_json");
+    let spec = write(
+        &d,
+        "s.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett"], "scenes": ["pinch"],
+            "rho_m": [], "hold_test": false}"#,
+    );
+    let (md, js) = (d.join("t.md"), d.join("t.json"));
+    let (code, out, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--out",
+        md.to_str().unwrap(),
+        "--json",
+        js.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    assert!(out.contains("hand x scene rows agree"), "{out}");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&js).unwrap()).unwrap();
+    let rows = v["study"]["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0]["id"], "barrett/pinch/none/r0");
+    let classes = rows[0]["classes"].as_array().unwrap();
+    assert_eq!(classes.len(), 4);
+    assert_eq!(v["study"]["settings"].as_array().unwrap().len(), 4);
+    assert_eq!(code, (rows[0]["converged"] != true) as i32);
+    // One repeat: no ensembles; one hand x scene group over the one trial.
+    assert_eq!(v["ensembles"].as_array().unwrap().len(), 0);
+    let g = &v["hand_scenes"][0];
+    assert_eq!(
+        (g["key"].as_str(), g["runs"].as_u64()),
+        (Some("barrett/pinch"), Some(1))
+    );
+    let scored: Vec<u64> = rows[0]["position_mm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| !p.is_null() as u64)
+        .collect();
+    let gs: Vec<u64> = g["scored"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    assert_eq!(gs, scored);
+    assert!(std::fs::read_to_string(&md)
+        .unwrap()
+        .contains("By hand × scene"));
 }
 
 #[test]

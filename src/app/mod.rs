@@ -134,9 +134,16 @@ pub fn run(mut cli: Cli) -> Result<i32> {
         Command::Converge {
             spec,
             out,
+            json,
             scenes_dir,
             threads,
-        } => trials::converge(hands, spec.as_deref(), out.as_deref(), scenes_dir, *threads),
+        } => trials::converge(
+            hands,
+            spec.as_deref(),
+            [out.as_deref(), json.as_deref()],
+            scenes_dir,
+            *threads,
+        ),
         Command::Bench {
             objects_dir,
             params,

@@ -274,12 +274,30 @@ pub(super) fn merge(shards: &[PathBuf], out: &Path) -> Result<i32> {
 pub(super) fn converge(
     hands_dir: &Path,
     spec: Option<&Path>,
-    out: Option<&Path>,
+    [out, json]: [Option<&Path>; 2],
     scenes_dir: &Path,
     threads: usize,
 ) -> Result<i32> {
-    if let (Some(o), Some(p)) = (out, spec) {
-        crate::error::refuse_input_as_output(o, p, "the sweep spec")?;
+    // The refusals name `--out`; for the JSON file they name its own flag.
+    let as_json = |e: Error| match e {
+        Error::Usage(m) => Error::Usage(m.replacen("--out ", "--json ", 1)),
+        e => e,
+    };
+    if let (Some(o), Some(j)) = (out, json) {
+        if std::path::absolute(o).ok() == std::path::absolute(j).ok() {
+            return Err(Error::Usage(format!(
+                "--json {} is also --out: give the table and the JSON different files",
+                j.display()
+            )));
+        }
+    }
+    if let Some(p) = spec {
+        if let Some(o) = out {
+            crate::error::refuse_input_as_output(o, p, "the sweep spec")?;
+        }
+        if let Some(j) = json {
+            crate::error::refuse_input_as_output(j, p, "the sweep spec").map_err(as_json)?;
+        }
     }
     let spec = match spec {
         Some(p) => crate::sweep::SweepSpec::load(p)?,
@@ -288,6 +306,10 @@ pub(super) fn converge(
     let models = Models::load(hands_dir, scenes_dir, &spec.hands, &spec.scenes)?;
     if let Some(o) = out {
         crate::error::refuse_output_among_inputs(o, models.input_files(), &[hands_dir])?;
+    }
+    if let Some(j) = json {
+        crate::error::refuse_output_among_inputs(j, models.input_files(), &[hands_dir])
+            .map_err(as_json)?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(crate::sweep::run::worker_threads(threads))
@@ -300,6 +322,17 @@ pub(super) fn converge(
     if let Some(o) = out {
         crate::error::write_atomic(o, md.as_bytes())?;
         println!("wrote {}", o.display());
+    }
+    if let Some(j) = json {
+        let doc = serde_json::json!({
+            "sweep": spec.name,
+            "study": study,
+            "ensembles": study.ensembles(),
+            "hand_scenes": study.hand_scenes(),
+        });
+        let text = crate::error::to_json_pretty(&doc, &j.display().to_string())?;
+        crate::error::write_atomic(j, text.as_bytes())?;
+        println!("wrote {}", j.display());
     }
     let (c, n) = study.converged();
     let (k, kc) = study.knife_edges();
