@@ -200,7 +200,7 @@ fn num(v: Option<f64>, p: usize) -> (String, String) {
     }
 }
 
-/// The report page.
+/// The report page, as one string (tests; [`write_report_html`] streams it).
 pub fn report_html(
     spec: &SweepSpec,
     rows: &[SummaryRow],
@@ -211,6 +211,25 @@ pub fn report_html(
     pictures: &[Option<TrialPictures>],
 ) -> String {
     let mut s = String::new();
+    write_report_html(
+        &mut s, spec, rows, records, report_md, errors_svg, figure_png, pictures,
+    );
+    s
+}
+
+/// Writes the report page into `s` as it goes: at 8 400 trials the page is 15 MB, which a
+/// file sink ([`FileSink`]) need not hold.
+#[allow(clippy::too_many_arguments)]
+pub fn write_report_html<W: Write>(
+    s: &mut W,
+    spec: &SweepSpec,
+    rows: &[SummaryRow],
+    records: &[TrialRecord],
+    report_md: &str,
+    errors_svg: &str,
+    figure_png: Option<&[u8]>,
+    pictures: &[Option<TrialPictures>],
+) {
     let title = format!("Sweep '{}' — graspmap report", spec.name);
     let _ = write!(
         s,
@@ -451,5 +470,73 @@ pub fn report_html(
         let _ = writeln!(s, "</details>");
     }
     let _ = writeln!(s, "<script>{SCRIPT}</script>\n</body></html>");
-    s
+}
+
+/// A `fmt::Write` into a buffered file that keeps the first I/O error (the page's writer
+/// ignores `fmt` results, as it does for a `String`); [`FileSink::finish`] reports it.
+pub struct FileSink {
+    file: std::io::BufWriter<std::fs::File>,
+    path: std::path::PathBuf,
+    error: Option<std::io::Error>,
+}
+
+impl FileSink {
+    /// Creates (truncates) `path`.
+    pub fn create(path: &std::path::Path) -> crate::error::Result<FileSink> {
+        let f = std::fs::File::create(path).map_err(|e| crate::error::io_err(path, e))?;
+        Ok(FileSink {
+            file: std::io::BufWriter::new(f),
+            path: path.to_path_buf(),
+            error: None,
+        })
+    }
+
+    /// Flushes; the first error of any write, naming the file.
+    pub fn finish(mut self) -> crate::error::Result<()> {
+        use std::io::Write as _;
+        if self.error.is_none() {
+            self.error = self.file.flush().err();
+        }
+        match self.error {
+            Some(e) => Err(crate::error::io_err(&self.path, e)),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Write for FileSink {
+    fn write_str(&mut self, text: &str) -> std::fmt::Result {
+        use std::io::Write as _;
+        if self.error.is_none() {
+            self.error = self.file.write_all(text.as_bytes()).err();
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FileSink;
+    use std::fmt::Write;
+
+    #[test]
+    fn a_file_sink_writes_what_it_is_given_and_reports_a_failed_write_by_file() {
+        let dir = std::env::temp_dir().join(format!("graspmap_sink_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("page.html");
+        let mut s = FileSink::create(&p).unwrap();
+        let _ = write!(s, "<p>{}</p>", 42);
+        s.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "<p>42</p>");
+        std::fs::remove_dir_all(&dir).unwrap();
+        // A full disk (Linux's /dev/full): the writes are accepted, the error comes at finish.
+        if std::path::Path::new("/dev/full").exists() {
+            let mut s = FileSink::create(std::path::Path::new("/dev/full")).unwrap();
+            for _ in 0..2000 {
+                let _ = write!(s, "{:100}", "");
+            }
+            let e = s.finish().unwrap_err().to_string();
+            assert!(e.contains("/dev/full"), "{e}");
+        }
+    }
 }

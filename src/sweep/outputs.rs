@@ -78,7 +78,12 @@ pub fn write_report_with(
     let to_files = records.len() > inline_strips_max;
     let pictures = super::html::trial_pictures(out, records, &perfect, to_files);
     drop(perfect_logs);
-    let html = super::html::report_html(
+    // Streamed into a temporary file renamed into place, like `write_atomic`.
+    let page = out.join("report.html");
+    let tmp = out.join("report.html.tmp");
+    let mut sink = super::html::FileSink::create(&tmp)?;
+    super::html::write_report_html(
+        &mut sink,
         spec,
         &rows,
         records,
@@ -87,6 +92,6 @@ pub fn write_report_with(
         figure.as_deref(),
         &pictures,
     );
-    write_atomic(&out.join("report.html"), html.as_bytes())?;
-    Ok(())
+    sink.finish()?;
+    std::fs::rename(&tmp, &page).map_err(|e| crate::error::io_err(&page, e))
 }
