@@ -303,6 +303,12 @@ pub(super) fn converge(
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
     };
+    if spec.repeats > 1 && spec.repeat_jitter.is_none() {
+        eprintln!(
+            "warning: '{}' repeats every condition {} times without repeat_jitter: the runs are copies, so each ensemble counts one run {} times",
+            spec.name, spec.repeats, spec.repeats
+        );
+    }
     let models = Models::load(hands_dir, scenes_dir, &spec.hands, &spec.scenes)?;
     if let Some(o) = out {
         crate::error::refuse_output_among_inputs(o, models.input_files(), &[hands_dir])?;
