@@ -311,9 +311,8 @@ fn group_of(key: String, rows: &[&Row]) -> Group {
     let means_agree = |m: &[Option<f64>], tol: f64| {
         m.iter().all(|x| match (x, m[0]) {
             (Some(a), Some(b)) => (a - b).abs() < tol,
-            (None, None) => true,
-            // Scored at one setting, at no trial of the other: the scored counts differ by
-            // every trial scored, which the count test has judged.
+            // Scored at neither, or at one setting only: then the scored counts differ by every
+            // trial scored, which the count test judges.
             _ => true,
         })
     };

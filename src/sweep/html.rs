@@ -200,25 +200,8 @@ fn num(v: Option<f64>, p: usize) -> (String, String) {
     }
 }
 
-/// The report page, as one string (tests; [`write_report_html`] streams it).
-pub fn report_html(
-    spec: &SweepSpec,
-    rows: &[SummaryRow],
-    records: &[TrialRecord],
-    report_md: &str,
-    errors_svg: &str,
-    figure_png: Option<&[u8]>,
-    pictures: &[Option<TrialPictures>],
-) -> String {
-    let mut s = String::new();
-    write_report_html(
-        &mut s, spec, rows, records, report_md, errors_svg, figure_png, pictures,
-    );
-    s
-}
-
-/// Writes the report page into `s` as it goes: at 8 400 trials the page is 15 MB, which a
-/// file sink ([`FileSink`]) need not hold.
+/// Writes the report page into `s` as it goes (a `String`, or a [`FileSink`]: at 8 400
+/// trials the page is 15 MB, which the sweep need not hold).
 #[allow(clippy::too_many_arguments)]
 pub fn write_report_html<W: Write>(
     s: &mut W,
