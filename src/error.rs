@@ -111,16 +111,17 @@ pub fn io_err(path: &Path, err: std::io::Error) -> Error {
     }
 }
 
-/// Inputs are read-only: an `--out` path must not be an input, however the path is spelled
-/// (compared after resolving it: `./s1/`, symlinks). `what` names the input in the error.
-pub fn refuse_input_as_output(out: &Path, input: &Path, what: &str) -> Result<()> {
+/// Inputs are read-only: an output path (given by `flag`, e.g. `--out`) must not be an input,
+/// however the path is spelled (compared after resolving it: `./s1/`, symlinks). `what` names
+/// the input in the error.
+pub fn refuse_input_as_output(flag: &str, out: &Path, input: &Path, what: &str) -> Result<()> {
     let same = match (std::fs::canonicalize(out), std::fs::canonicalize(input)) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     };
     if same {
         return Err(Error::Usage(format!(
-            "--out {} is {what}; inputs are never overwritten",
+            "{flag} {} is {what}; inputs are never overwritten",
             out.display()
         )));
     }
@@ -158,9 +159,10 @@ pub fn resolved_path(p: &Path) -> Option<PathBuf> {
 
 /// Refuses an output path that is one of `inputs` or lies inside a folder holding one of them
 /// (a hand folder, the scenes or objects folder) or inside one of `folders` (the hands folder):
-/// a command never writes where it reads.
+/// a command never writes where it reads. `flag` names the output in the error (`--out`).
 /// Compared after resolving both (symlinks, `..`, relative spellings), never as strings.
 pub fn refuse_output_among_inputs<'a>(
+    flag: &str,
     out: &Path,
     inputs: impl IntoIterator<Item = &'a Path>,
     folders: &[&Path],
@@ -180,7 +182,7 @@ pub fn refuse_output_among_inputs<'a>(
         };
         if o == ic || o.starts_with(dir) {
             return Err(Error::Usage(format!(
-                "--out {} lies in {}, a folder this command reads its inputs from ({}); \
+                "{flag} {} lies in {}, a folder this command reads its inputs from ({}); \
                  write outputs elsewhere",
                 out.display(),
                 dir.display(),

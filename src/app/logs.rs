@@ -32,7 +32,7 @@ pub(super) fn replay(hands_dir: &Path, a: &crate::cli::ReplayArgs) -> Result<i32
     check_trial_id(&logged, a.trial.as_deref())?;
     let out = a.out.as_deref();
     if let Some(o) = out {
-        crate::error::refuse_input_as_output(o, &a.log, "the log being replayed")?;
+        crate::error::refuse_input_as_output("--out", o, &a.log, "the log being replayed")?;
     }
     let mut changes = crate::replay::Changes {
         hand: a.hand.clone(),
@@ -124,7 +124,7 @@ pub(super) fn render(
 ) -> Result<i32> {
     let (w, h) = parse_size(size)?;
     let view = view.map(parse_view).transpose()?;
-    crate::error::refuse_input_as_output(out, log, "the log being drawn")?;
+    crate::error::refuse_input_as_output("--out", out, log, "the log being drawn")?;
     let mut t = crate::render::LoggedTrial::from_log(&crate::log::read::read_log(log)?)?;
     if let Some((az, el)) = view {
         t.set_view(az, el);
@@ -186,7 +186,7 @@ pub(super) fn figure(dir: &Path, out: Option<&Path>) -> Result<i32> {
     let logs = crate::render::figure::perfect_data_logs(dir)?;
     // Never over a log it reads.
     for (log, _) in &logs {
-        crate::error::refuse_input_as_output(&out, log, "a log the figure is drawn from")?;
+        crate::error::refuse_input_as_output("--out", &out, log, "a log the figure is drawn from")?;
     }
     if logs.is_empty() {
         return Err(Error::Usage(format!(

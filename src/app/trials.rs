@@ -172,7 +172,7 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     let (mut models, hand) = Models::with_hand(hands_dir, &a.hand)?;
     let scene = models.add_scene(&a.scene)?;
     if let Some(o) = &a.out {
-        crate::error::refuse_output_among_inputs(o, models.input_files(), &[hands_dir])?;
+        crate::error::refuse_output_among_inputs("--out", o, models.input_files(), &[hands_dir])?;
     }
     let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
     let params = Params::default()
@@ -278,13 +278,8 @@ pub(super) fn converge(
     scenes_dir: &Path,
     threads: usize,
 ) -> Result<i32> {
-    // The refusals name `--out`; for the JSON file they name its own flag.
-    let as_json = |e: Error| match e {
-        Error::Usage(m) => Error::Usage(m.replacen("--out ", "--json ", 1)),
-        e => e,
-    };
     if let (Some(o), Some(j)) = (out, json) {
-        if std::path::absolute(o).ok() == std::path::absolute(j).ok() {
+        if crate::error::resolved_path(o) == crate::error::resolved_path(j) {
             return Err(Error::Usage(format!(
                 "--json {} is also --out: give the table and the JSON different files",
                 j.display()
@@ -293,10 +288,10 @@ pub(super) fn converge(
     }
     if let Some(p) = spec {
         if let Some(o) = out {
-            crate::error::refuse_input_as_output(o, p, "the sweep spec")?;
+            crate::error::refuse_input_as_output("--out", o, p, "the sweep spec")?;
         }
         if let Some(j) = json {
-            crate::error::refuse_input_as_output(j, p, "the sweep spec").map_err(as_json)?;
+            crate::error::refuse_input_as_output("--json", j, p, "the sweep spec")?;
         }
     }
     let spec = match spec {
@@ -311,11 +306,10 @@ pub(super) fn converge(
     }
     let models = Models::load(hands_dir, scenes_dir, &spec.hands, &spec.scenes)?;
     if let Some(o) = out {
-        crate::error::refuse_output_among_inputs(o, models.input_files(), &[hands_dir])?;
+        crate::error::refuse_output_among_inputs("--out", o, models.input_files(), &[hands_dir])?;
     }
     if let Some(j) = json {
-        crate::error::refuse_output_among_inputs(j, models.input_files(), &[hands_dir])
-            .map_err(as_json)?;
+        crate::error::refuse_output_among_inputs("--json", j, models.input_files(), &[hands_dir])?;
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(crate::sweep::run::worker_threads(threads))
@@ -371,7 +365,12 @@ pub(super) fn audit(dir: &Path, out: Option<&Path>) -> Result<i32> {
         )));
     }
     if let Some(o) = out {
-        crate::error::refuse_output_among_inputs(o, [dir.join("sweep.json").as_path()], &[dir])?;
+        crate::error::refuse_output_among_inputs(
+            "--out",
+            o,
+            [dir.join("sweep.json").as_path()],
+            &[dir],
+        )?;
     }
     // The arm's limits are the sweep's parameters (sweep.json), with each trial's grid values.
     let spec = if dir.join("sweep.json").exists() {

@@ -92,7 +92,7 @@ fn build_db(
         ));
     }
     let models = human_and_scenes(hands_dir, scenes_dir)?;
-    crate::error::refuse_output_among_inputs(out, models.input_files(), &[hands_dir])?;
+    crate::error::refuse_output_among_inputs("--out", out, models.input_files(), &[hands_dir])?;
     let postures = crate::vision::dataset::postures(&models)?;
     let human = &models.human;
     let hogp = crate::vision::hog::HogParams {
@@ -129,7 +129,7 @@ fn render(
         ))
     })?;
     let models = human_and_scenes(hands_dir, scenes_dir)?;
-    crate::error::refuse_output_among_inputs(out, models.input_files(), &[hands_dir])?;
+    crate::error::refuse_output_among_inputs("--out", out, models.input_files(), &[hands_dir])?;
     let postures = crate::vision::dataset::postures(&models)?;
     let human = &models.human;
     let posture = &postures

@@ -151,7 +151,12 @@ pub enum Progress {
 /// Runs a sweep (or one shard of it) into `cfg.out`.
 pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
     let models = load_models(cfg)?;
-    crate::error::refuse_output_among_inputs(&cfg.out, models.input_files(), &[&cfg.hands_dir])?;
+    crate::error::refuse_output_among_inputs(
+        "--out",
+        &cfg.out,
+        models.input_files(),
+        &[&cfg.hands_dir],
+    )?;
     let hash = config_hash(&models, &cfg.spec)?;
     let trials_dir = cfg.out.join("trials");
     let logs_dir = cfg.out.join("logs");
@@ -315,6 +320,7 @@ pub fn read_sweep_json(dir: &Path) -> Result<(SweepSpec, String)> {
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<usize> {
     for d in shards {
         crate::error::refuse_input_as_output(
+            "--out",
             out,
             d,
             &format!("the shard folder {} (merge into a new folder)", d.display()),
