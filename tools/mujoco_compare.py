@@ -14,8 +14,9 @@ MuJoCo way of carrying a hand on an arm.
     python3 -m pip install mujoco          # only this script needs it
     python3 tools/mujoco_compare.py [--graspmap target/release/graspmap] [--dt 0.0041667 ...]
 
-Prints, per engine and timestep, simulated seconds per wall second and wall ms per trial
-(graspmap: a `sweep` of the same 7 trials with `hold_test: false` on 1 thread, its human
+Prints, per engine and timestep, simulated seconds per wall second, wall ms per trial and the
+fingers touching the can at the end of each trial, so the two engines' trials can be checked
+for equivalence (graspmap: a `sweep` of the same 7 trials with `hold_test: false` on 1 thread, its human
 reference and process start included, as a user would run it). docs/performance.md has the
 table measured on the 2-core machine.
 """
@@ -75,6 +76,10 @@ def build_model(dt):
             f.write(urdf)
         spec = mujoco.MjSpec.from_file(path)
     spec.option.timestep = dt
+    # implicitfast integrates the velocity actuators' damping implicitly (MuJoCo's advice for
+    # velocity control): with the default Euler the fingers' kv = 2 servo is unstable at
+    # 4.17 ms (measured: no finger reached the can in 6 of 7 trials, none stalled in 3 s).
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     # The arm carries the hand's weight (graspmap's arm holds it with a 5000 N/m coupling).
     for b in spec.bodies:
         b.gravcomp = 1.0
@@ -152,11 +157,16 @@ def mujoco_trial(m, start, close):
         still = still + dt if np.all(np.abs(d.qvel[dofs]) < 0.15) and t > 0.1 else 0.0
         if still >= 0.05:
             break
-    def hand_can(c):
-        names = {m.body(m.geom_bodyid[c.geom1]).name, m.body(m.geom_bodyid[c.geom2]).name}
-        return "can" in names and "world" not in names
-    contacts = sum(1 for i in range(d.ncon) if hand_can(d.contact[i]))
-    return steps * dt, contacts, bool(np.all(np.isfinite(d.qpos)))
+    # Which real fingers touch the can at the end (fixed links are fused into their parents:
+    # f1_* / f2_* / f3_* are the fingers, anything else of the hand is the palm).
+    fingers = set()
+    for i in range(d.ncon):
+        c = d.contact[i]
+        names = [m.body(m.geom_bodyid[g]).name for g in (c.geom1, c.geom2)]
+        if "can" in names and "world" not in names:
+            other = names[1] if names[0] == "can" else names[0]
+            fingers.add(other[:2] if other[:2] in ("f1", "f2", "f3") else "palm")
+    return steps * dt, "+".join(sorted(fingers)) or "-", bool(np.all(np.isfinite(d.qpos)))
 
 
 def graspmap_sweep(exe, dt):
@@ -172,7 +182,8 @@ def graspmap_sweep(exe, dt):
         wall = time.perf_counter() - t0
         rows = list(csv.DictReader(open(os.path.join(d, "out", "trials.csv"))))
         sim = sum(float(r["sim_time_s"]) for r in rows)
-    return sim, wall, len(rows)
+        fingers = [(r["fingers"] or "-").replace(";", "+") for r in rows]
+    return sim, wall, fingers
 
 
 def main():
@@ -199,15 +210,16 @@ def main():
             res.setdefault(("mujoco " + mujoco.__version__, dt), []).append(
                 (sim, wall, [o[1] for o in out], all(o[2] for o in out)))
         for dt in a.graspmap_dt:
-            sim, wall, n = graspmap_sweep(a.graspmap, dt)
-            res.setdefault(("graspmap", dt), []).append((sim, wall, None, True))
+            sim, wall, fingers = graspmap_sweep(a.graspmap, dt)
+            res.setdefault(("graspmap", dt), []).append((sim, wall, fingers, True))
     print(f"| engine | dt | sim s per wall s | wall ms per trial | notes |")
     print("|---|---|---|---|---|")
     for (eng, dt), runs in res.items():
         runs.sort(key=lambda r: r[1])
         sim, wall, contacts, finite = runs[len(runs) // 2]
-        note = (f"hand-can contacts at stall per trial {contacts}" if contacts is not None
-                else "sweep, 1 thread, human reference + process start included")
+        note = "fingers on the can at the end: " + " ".join(contacts)
+        if eng == "graspmap":
+            note += " (sweep, 1 thread, human reference + process start included)"
         if not finite:
             note += "; NON-FINITE state"
         print(f"| {eng} | {dt * 1e3:.2f} ms | {sim / wall:.1f} | {wall / len(BETAS) * 1e3:.1f} | {note} |")
