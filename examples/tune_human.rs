@@ -1,7 +1,9 @@
 // Places a human reference palm (development aid, not part of the harness): a grid of palm
 // offsets (palm frame, m) around the scene's `human_palm_in_object`, each run at dt, dt/2, dt/4
 // and 2x iterations (each at the hand–hand margins MARGINS) and scored by hands/human/references.json (required link groups, forbidden
-// links, least force) and by whether the links and VF count stay the same at every setting.
+// links, least force), by whether the links and VF count stay the same at every setting, and by
+// whether its VFs stay within 3 mm / 5° of the first setting's (`graspmap converge`'s
+// "Human references" table).
 //   XS=.. YS=.. ZS=.. cargo run --release --example tune_human SCENE
 use graspmap::execute::references::References;
 use graspmap::execute::run_human_reference;
@@ -60,6 +62,8 @@ fn main() {
                 let mut score = 0i32;
                 let mut seen: Vec<(BTreeSet<String>, usize)> = vec![];
                 let mut notes = String::new();
+                let mut base_dec: Option<graspmap::vf::VfDecomposition> = None;
+                let (mut drift_mm, mut drift_deg) = (0.0f64, 0.0f64);
                 for sim in &all {
                     let Ok(t) = run_human_reference(&human, &sc, sim) else {
                         score -= 100;
@@ -88,6 +92,16 @@ fn main() {
                     if !seen.is_empty() && seen[0] != (links.clone(), vfs) {
                         score -= 4;
                     }
+                    match (&base_dec, &dec) {
+                        (None, Some(d)) => base_dec = Some(d.clone()),
+                        (Some(b), Some(d)) => {
+                            let c = graspmap::vf::compare(d, b);
+                            drift_mm = drift_mm.max(c.position_error_mm.unwrap_or(f64::INFINITY));
+                            drift_deg =
+                                drift_deg.max(c.orientation_error_deg.unwrap_or(f64::INFINITY));
+                        }
+                        _ => {}
+                    }
                     notes += &format!(
                         " | {}/{} missing {:?} {:?} vf{} {:?} pen{:.1}{}",
                         met,
@@ -101,6 +115,10 @@ fn main() {
                     );
                     seen.push((links, vfs));
                 }
+                if drift_mm >= 3.0 || drift_deg >= 5.0 {
+                    score -= 4;
+                }
+                notes += &format!(" | VF drift {drift_mm:.1} mm / {drift_deg:.1} deg");
                 let l: Vec<String> = seen
                     .first()
                     .map(|s| s.0.iter().cloned().collect())

@@ -366,6 +366,38 @@ fn convergence_study_compares_each_trial_across_settings() {
                 .zip(r.orientation_deg[0])
                 .is_some_and(|(a, b)| (a - b).abs() >= 5.0)
     );
+    // Scored against the reference made at the defaults: at the defaults that is its own
+    // reference; at dt/2 it is the dt/2 robot run scored against the defaults' reference.
+    assert_eq!(r.fixed_reference_position_mm[0], r.position_mm[0]);
+    let d = graspmap::trial::reference(&models, "small_diameter", &Params::default()).unwrap();
+    let d: graspmap::trial::SharedReference = Ok(std::sync::Arc::new(d));
+    let half = s[1].params;
+    let oh = graspmap::trial::run_against(&models, &spec.trials()[0], &half, &d).unwrap();
+    let ch = oh.comparison.unwrap();
+    assert_eq!(r.fixed_reference_position_mm[1], ch.position_error_mm);
+    assert_eq!(
+        r.fixed_reference_orientation_deg[1],
+        ch.orientation_error_deg
+    );
+    // The scene's reference row: the defaults' reference against itself is 0 / 0; at dt/2 the
+    // reference made at dt/2 against it.
+    assert_eq!(st.references.len(), 1);
+    let rr = &st.references[0];
+    assert_eq!((rr.scene.as_str(), rr.vfs.len()), ("small_diameter", 4));
+    assert!(rr.position_mm[0] == Some(0.0) && rr.orientation_deg[0].unwrap() < 1e-3);
+    let h = graspmap::trial::reference(&models, "small_diameter", &half).unwrap();
+    let dh = d.as_ref().unwrap().vf.as_ref().unwrap();
+    let c = graspmap::vf::compare(h.vf.as_ref().unwrap(), dh);
+    assert_eq!(rr.position_mm[1], c.position_error_mm);
+    assert_eq!(rr.vfs[1], Some(h.vf.as_ref().unwrap().vfs.len()));
+    assert_eq!(rr.fingers[1], h.trial.fingers_in_contact());
+    assert_eq!(
+        rr.converged,
+        rr.fingers.iter().all(|f| *f == rr.fingers[0])
+            && rr.vfs.iter().all(|v| *v == rr.vfs[0])
+            && rr.position_mm.iter().all(|p| p.unwrap() < 3.0)
+            && rr.orientation_deg.iter().all(|o| o.unwrap() < 5.0)
+    );
     // The hand x scene group counts the rows it holds: one trial, held where its class says.
     let hs = st.hand_scenes();
     assert_eq!(
@@ -387,7 +419,10 @@ fn convergence_study_compares_each_trial_across_settings() {
     assert!(
         md.contains("| barrett/small_diameter/none/r0 |")
             && md.contains("dt/4")
-            && md.contains("knife edge"),
+            && md.contains("knife edge")
+            && md.contains("robot alone")
+            && md.contains("Human references:")
+            && md.contains("| small_diameter |"),
         "{md}"
     );
 }

@@ -4,6 +4,13 @@
 //! outcome (held, dropped, missed, …), the set of real fingers in contact and the robot/human VF
 //! counts — is the same at every setting and its VF errors move less than 3 mm / 5°.
 //!
+//! The human reference a trial is scored against is re-made at every setting, so a trial's VF
+//! errors move with the robot's physics and with the reference's. Each trial is also scored
+//! against the reference made at the defaults ([`Row::robot_converged`]: the robot's physics
+//! alone, the reference held as fixed data, as the paper's photo-tagged contacts are), and each
+//! reference is judged on its own ([`ReferenceRow`]), so that a verdict says where a change
+//! came from.
+//!
 //! A fifth run, at the timestep changed by one part in a million ([`probe`]), tells knife edges
 //! apart: a trial whose class or VF errors change under that change is decided by rounding, not
 //! by the physics, and no finer timestep settles it (its outcome is a coin toss weighted by the
@@ -18,9 +25,10 @@ use super::spec::SweepSpec;
 use crate::error::{Error, Result};
 use crate::execute::TrialSpec;
 use crate::model::Models;
-use crate::trial::{Params, TrialRecord};
+use crate::trial::{Params, Reference, TrialOutcome, TrialRecord};
 use serde::Serialize;
 use std::fmt::Write;
+use std::sync::Arc;
 
 /// Largest change of the VF position error a converged trial may show, mm.
 pub const POSITION_TOL_MM: f64 = 3.0;
@@ -109,6 +117,13 @@ pub struct Row {
     pub orientation_spread_deg: f64,
     /// Same class and errors within tolerance.
     pub converged: bool,
+    /// VF position error per setting against the human reference made at the defaults, mm.
+    pub fixed_reference_position_mm: Vec<Option<f64>>,
+    /// VF orientation error per setting against the defaults' reference, deg.
+    pub fixed_reference_orientation_deg: Vec<Option<f64>>,
+    /// Converged when every setting is scored against the defaults' reference: the same
+    /// criterion with the reference held fixed, so only the robot's physics moves.
+    pub robot_converged: bool,
     /// Class and VF errors at the [`probe`] setting.
     pub probe: Reading,
     /// The probe changed the class, or moved a VF error by the tolerance or more, against the
@@ -145,14 +160,36 @@ impl Reading {
 /// One trial's row from its readings at the study's settings (the defaults first) and at the
 /// probe.
 pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
+    row_with_fixed_reference(id, readings, readings, probe)
+}
+
+/// Whether readings (one per setting) are converged: the same class everywhere and the VF
+/// errors within tolerance.
+fn verdict(readings: &[Reading]) -> (bool, Option<f64>, Option<f64>) {
+    let same_class = readings.iter().all(|r| r.class == readings[0].class);
+    let pos: Vec<Option<f64>> = readings.iter().map(|r| r.position_mm).collect();
+    let ori: Vec<Option<f64>> = readings.iter().map(|r| r.orientation_deg).collect();
+    let (ps, os) = (spread(&pos), spread(&ori));
+    let ok = same_class
+        && ps.is_some_and(|p| p < POSITION_TOL_MM)
+        && os.is_some_and(|o| o < ORIENTATION_TOL_DEG);
+    (ok, ps, os)
+}
+
+/// [`row`], with the trial's readings scored against the human reference made at the defaults
+/// too (`fixed`, setting order; `fixed[0]` is `readings[0]`).
+pub fn row_with_fixed_reference(
+    id: &str,
+    readings: &[Reading],
+    fixed: &[Reading],
+    probe: &Reading,
+) -> Row {
     let classes: Vec<Class> = readings.iter().map(|r| r.class.clone()).collect();
     let position_mm: Vec<Option<f64>> = readings.iter().map(|r| r.position_mm).collect();
     let orientation_deg: Vec<Option<f64>> = readings.iter().map(|r| r.orientation_deg).collect();
     let same_class = classes.iter().all(|c| *c == classes[0]);
-    let (ps, os) = (spread(&position_mm), spread(&orientation_deg));
-    let converged = same_class
-        && ps.is_some_and(|p| p < POSITION_TOL_MM)
-        && os.is_some_and(|o| o < ORIENTATION_TOL_DEG);
+    let (converged, ps, os) = verdict(readings);
+    let robot_converged = verdict(fixed).0;
     let d = &readings[0];
     let moved = |a: Option<f64>, b: Option<f64>, tol: f64| match (a, b) {
         (Some(a), Some(b)) => (a - b).abs() >= tol,
@@ -175,8 +212,72 @@ pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
         position_spread_mm: ps.unwrap_or(f64::NAN),
         orientation_spread_deg: os.unwrap_or(f64::NAN),
         converged,
+        fixed_reference_position_mm: fixed.iter().map(|r| r.position_mm).collect(),
+        fixed_reference_orientation_deg: fixed.iter().map(|r| r.orientation_deg).collect(),
+        robot_converged,
         probe: probe.clone(),
         knife_edge,
+    }
+}
+
+/// One scene's human reference across the settings, compared with the reference made at the
+/// defaults (the first setting).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ReferenceRow {
+    /// Scene.
+    pub scene: String,
+    /// Real fingers in contact, per setting.
+    pub fingers: Vec<Vec<String>>,
+    /// VF count per setting (`None`: no reference or no decomposition).
+    pub vfs: Vec<Option<usize>>,
+    /// Mean distance of its VFs to the defaults' reference's matched VFs, per setting, mm.
+    pub position_mm: Vec<Option<f64>>,
+    /// Mean angle between them, per setting, deg.
+    pub orientation_deg: Vec<Option<f64>>,
+    /// Same fingers and VF count at every setting, and its VFs within 3 mm / 5° of the
+    /// defaults' reference.
+    pub converged: bool,
+}
+
+/// A scene's reference row from its reference at each setting (the defaults first).
+pub fn reference_row(scene: &str, refs: &[Option<&Reference>]) -> ReferenceRow {
+    fn vf<'a>(r: &Option<&'a Reference>) -> Option<&'a crate::vf::VfDecomposition> {
+        r.and_then(|r| r.vf.as_ref().ok())
+    }
+    let base = vf(&refs[0]);
+    let fingers: Vec<Vec<String>> = refs
+        .iter()
+        .map(|r| r.map(|r| r.trial.fingers_in_contact()).unwrap_or_default())
+        .collect();
+    let vfs: Vec<Option<usize>> = refs.iter().map(|r| vf(r).map(|d| d.vfs.len())).collect();
+    let cmp: Vec<Option<crate::vf::VfComparison>> = refs
+        .iter()
+        .map(|r| Some(crate::vf::compare(vf(r)?, base?)))
+        .collect();
+    let position_mm: Vec<Option<f64>> = cmp
+        .iter()
+        .map(|c| c.as_ref().and_then(|c| c.position_error_mm))
+        .collect();
+    let orientation_deg: Vec<Option<f64>> = cmp
+        .iter()
+        .map(|c| c.as_ref().and_then(|c| c.orientation_error_deg))
+        .collect();
+    let converged = vfs[0].is_some()
+        && fingers.iter().all(|f| *f == fingers[0])
+        && vfs.iter().all(|v| *v == vfs[0])
+        && position_mm
+            .iter()
+            .all(|p| p.is_some_and(|p| p < POSITION_TOL_MM))
+        && orientation_deg
+            .iter()
+            .all(|o| o.is_some_and(|o| o < ORIENTATION_TOL_DEG));
+    ReferenceRow {
+        scene: scene.to_string(),
+        fingers,
+        vfs,
+        position_mm,
+        orientation_deg,
+        converged,
     }
 }
 
@@ -189,6 +290,8 @@ pub struct Study {
     pub probe: String,
     /// One row per trial, in the sweep's order.
     pub rows: Vec<Row>,
+    /// One row per scene: its human reference across the settings.
+    pub references: Vec<ReferenceRow>,
 }
 
 fn spread(v: &[Option<f64>]) -> Option<f64> {
@@ -219,15 +322,33 @@ pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
             })
         })
         .collect::<Result<_>>()?;
+    let n_settings = per_trial[0].len() - 1; // the probe is last
     let mut sets: Vec<(String, Vec<TrialRecord>)> = Vec::new();
-    for k in 0..per_trial[0].len() {
+    // Per setting: each trial scored against the defaults' reference; each trial's reference.
+    let mut fixed: Vec<Vec<Reading>> = Vec::new();
+    let mut refs: Vec<Vec<Option<Arc<Reference>>>> = Vec::new();
+    for k in 0..=n_settings {
         let jobs: Vec<(TrialSpec, Params)> = trials
             .iter()
             .zip(&per_trial)
             .map(|(t, s)| (t.clone(), s[k].params))
             .collect();
         let outcomes = super::run::run_trials(models, &jobs)?;
-        let records = outcomes.iter().map(|o| TrialRecord::of(o, "")).collect();
+        let records: Vec<TrialRecord> = outcomes.iter().map(|o| TrialRecord::of(o, "")).collect();
+        if k < n_settings {
+            let these: Vec<Option<Arc<Reference>>> =
+                outcomes.iter().map(|o| o.reference.clone()).collect();
+            let base = refs.first().unwrap_or(&these);
+            fixed.push(
+                outcomes
+                    .iter()
+                    .zip(&records)
+                    .zip(base)
+                    .map(|((o, r), b)| rescored(o, r, b.as_deref()))
+                    .collect(),
+            );
+            refs.push(these);
+        }
         sets.push((per_trial[0][k].label.clone(), records));
     }
     let probe_set = sets.pop().expect("the probe ran");
@@ -236,14 +357,41 @@ pub fn study(models: &Models, spec: &SweepSpec) -> Result<Study> {
         .enumerate()
         .map(|(i, t)| {
             let readings: Vec<Reading> = sets.iter().map(|(_, r)| Reading::of(&r[i])).collect();
-            row(&t.id, &readings, &Reading::of(&probe_set.1[i]))
+            let fixed: Vec<Reading> = fixed.iter().map(|f| f[i].clone()).collect();
+            row_with_fixed_reference(&t.id, &readings, &fixed, &Reading::of(&probe_set.1[i]))
         })
         .collect();
+    // One reference row per scene, from its first trial (every trial of a scene shares one
+    // reference per setting).
+    let mut references = Vec::new();
+    let mut seen: Vec<&str> = Vec::new();
+    for (i, t) in trials.iter().enumerate() {
+        if seen.contains(&t.scene.as_str()) {
+            continue;
+        }
+        seen.push(&t.scene);
+        let per_setting: Vec<Option<&Reference>> = refs.iter().map(|r| r[i].as_deref()).collect();
+        references.push(reference_row(&t.scene, &per_setting));
+    }
     Ok(Study {
         settings: sets.iter().map(|(l, _)| l.clone()).collect(),
         probe: probe_set.0,
         rows,
+        references,
     })
+}
+
+/// A trial's reading with its robot VFs scored against `base` (the reference made at the
+/// defaults) instead of its own setting's reference; unchanged when either has no VFs.
+fn rescored(o: &TrialOutcome, r: &TrialRecord, base: Option<&Reference>) -> Reading {
+    let mut reading = Reading::of(r);
+    if let (Some(robot), Some(Ok(human))) = (&o.robot_vf, base.map(|b| &b.vf)) {
+        let c = crate::vf::compare(robot, human);
+        reading.class.vfs.1 = c.human_vfs;
+        reading.position_mm = c.position_error_mm;
+        reading.orientation_deg = c.orientation_error_deg;
+    }
+    reading
 }
 
 /// A group of trials across the settings, judged by what its runs come to together: the
@@ -418,6 +566,13 @@ impl Study {
             self.settings.join(", "),
             self.probe
         );
+        let rc = self.rows.iter().filter(|r| r.robot_converged).count();
+        let hc = self.references.iter().filter(|r| r.converged).count();
+        let _ = writeln!(
+            s,
+            "Each trial is scored against the human reference re-made at each setting. Scored against the reference made at the defaults at every setting (the reference held fixed, so only the robot's physics moves: column \"robot alone\"), {rc} of {n} converge; the references themselves converge in {hc} of {} scenes (table below the trials).\n",
+            self.references.len()
+        );
         let cell = |c: &Class, e: Option<f64>| {
             let e = e.map(|p| format!(" {p:.1} mm")).unwrap_or_default();
             format!(
@@ -434,12 +589,12 @@ impl Study {
         }
         let _ = writeln!(
             s,
-            " Δpos mm | Δori deg | converged | {} | knife edge |",
+            " Δpos mm | Δori deg | converged | robot alone | {} | knife edge |",
             self.probe
         );
         let _ = writeln!(
             s,
-            "|---|{}---|---|---|---|---|",
+            "|---|{}---|---|---|---|---|---|",
             "---|".repeat(self.settings.len())
         );
         for r in &self.rows {
@@ -461,9 +616,11 @@ impl Study {
                 f(r.orientation_spread_deg),
                 if r.converged { "yes" } else { "**no**" }
             );
+            let _ = write!(s, " {} |", if r.robot_converged { "yes" } else { "**no**" });
             s += &cell(&r.probe.class, r.probe.position_mm);
             let _ = writeln!(s, " {} |", if r.knife_edge { "**yes**" } else { "no" });
         }
+        self.reference_table(&mut s);
         let ens = self.ensembles();
         if !ens.is_empty() {
             let a = ens.iter().filter(|g| g.agrees).count();
@@ -486,6 +643,34 @@ impl Study {
         );
         self.group_table(&mut s, "hand / scene", &hs);
         s
+    }
+
+    fn reference_table(&self, s: &mut String) {
+        if self.references.is_empty() {
+            return;
+        }
+        let _ = writeln!(
+            s,
+            "\nHuman references: each scene's reference re-made at every setting and compared with the one made at the defaults (fingers in contact, VF count, mean distance / angle of its VFs to the defaults' matched VFs). Converged: same fingers and VF count everywhere, within {POSITION_TOL_MM} mm / {ORIENTATION_TOL_DEG}°.\n"
+        );
+        let _ = write!(s, "| scene |");
+        for l in &self.settings {
+            let _ = write!(s, " {l} |");
+        }
+        let _ = writeln!(s, " converged |");
+        let _ = writeln!(s, "|---|{}---|", "---|".repeat(self.settings.len()));
+        for r in &self.references {
+            let _ = write!(s, "| {} |", r.scene);
+            for k in 0..r.fingers.len() {
+                let vfs = r.vfs[k].map_or("–".to_string(), |v| v.to_string());
+                let d = match (r.position_mm[k], r.orientation_deg[k]) {
+                    (Some(p), Some(o)) => format!(", {p:.1} mm / {o:.1}°"),
+                    _ => String::new(),
+                };
+                let _ = write!(s, " {} {vfs} VFs{d} |", r.fingers[k].join("+"));
+            }
+            let _ = writeln!(s, " {} |", if r.converged { "yes" } else { "**no**" });
+        }
     }
 
     fn group_table(&self, s: &mut String, what: &str, groups: &[Group]) {
@@ -516,7 +701,10 @@ impl Study {
 
 #[cfg(test)]
 mod tests {
-    use super::{condition_of, count_tolerance, hand_scene_of, row, spread, Class, Reading, Study};
+    use super::{
+        condition_of, count_tolerance, hand_scene_of, row, row_with_fixed_reference, spread, Class,
+        Reading, Study,
+    };
 
     fn reading(outcome: &str, fingers: &[&str], pos: Option<f64>, ori: Option<f64>) -> Reading {
         Reading {
@@ -559,6 +747,23 @@ mod tests {
         moved[2] = reading("dropped", &["f1", "f2"], Some(11.0), Some(20.5));
         let r = row("t", &moved, &held(10.1, 20.1));
         assert!(!r.converged && !r.same_class && !r.knife_edge);
+    }
+
+    #[test]
+    fn a_change_of_the_reference_alone_is_told_from_one_of_the_robot() {
+        let held = |p, o| reading("held", &["f1", "f2"], Some(p), Some(o));
+        // The robot's VFs stay put; the reference re-made at dt/4 moved, so its error moved 8°.
+        let own = [held(10.0, 20.0), held(10.2, 21.0), held(10.1, 28.0)];
+        let fixed = [held(10.0, 20.0), held(10.2, 21.0), held(10.1, 20.5)];
+        let r = row_with_fixed_reference("t", &own, &fixed, &own[0]);
+        assert!(!r.converged && r.robot_converged);
+        assert_eq!(r.fixed_reference_orientation_deg[2], Some(20.5));
+        // The robot moved: not converged either way.
+        let fixed = [held(10.0, 20.0), held(14.0, 21.0), held(10.1, 20.5)];
+        let r = row_with_fixed_reference("t", &own, &fixed, &own[0]);
+        assert!(!r.converged && !r.robot_converged);
+        // `row` scores against each setting's own reference only.
+        assert!(!row("t", &own, &own[0]).robot_converged);
     }
 
     #[test]
@@ -611,6 +816,7 @@ mod tests {
             settings: vec!["defaults".into(), "dt/2".into()],
             probe: "p".into(),
             rows,
+            references: vec![],
         };
         let e = st.ensembles();
         assert_eq!(e.len(), 2);
@@ -639,6 +845,7 @@ mod tests {
             settings: vec!["a".into(), "b".into()],
             probe: "p".into(),
             rows,
+            references: vec![],
         };
         assert_eq!(st.ensembles()[0].moved, ["position"]);
         assert!(st.markdown().contains("0 of 1 conditions agree"));
@@ -648,6 +855,7 @@ mod tests {
             settings: vec!["a".into(), "b".into()],
             probe: "p".into(),
             rows: vec![row("h/s/none/r0", &[held(1.0), held(1.0)], &held(1.0))],
+            references: vec![],
         };
         assert!(one.ensembles().is_empty());
         assert!(!one.markdown().contains("Ensembles:"));
