@@ -309,7 +309,55 @@ fn sensing_settings_are_applied() {
     let ip = &w.pw.integration_parameters;
     assert!(!ip.contact_recycling);
     assert_eq!(ip.contact_softness.natural_frequency, 120.0);
+    assert_eq!(ip.static_contact_softness.natural_frequency, 60.0);
     assert_close(ip.dt, 1.0 / 480.0, 1e-9, "dt");
+}
+
+/// Rapier gives a contact with a fixed body its own softness: the can resting on the table
+/// sinks by what `static_contact_frequency_hz` says, and `contact_frequency_hz` does not reach
+/// that contact at all.
+#[test]
+fn contacts_with_fixed_bodies_take_the_static_stiffness() {
+    let hand = load_hand("barrett");
+    let pre = hand.preshape("wrap").unwrap();
+    let rest_z = |p: &SimParams| {
+        let mut w = SimWorld::build(
+            &hand,
+            Pose::from_translation(Vec3::new(5.0, 5.0, 1.0)),
+            &hand.tree.expand(&pre.open),
+            &object("large_cylinder"),
+            Pose::IDENTITY,
+            &[(object("table"), Pose::IDENTITY)],
+            p,
+        )
+        .unwrap();
+        for _ in 0..240 {
+            w.step();
+        }
+        w.object_pose().translation.z
+    };
+    let d = SimParams::default();
+    let soft = rest_z(&SimParams {
+        static_contact_frequency_hz: 30.0,
+        ..d
+    });
+    let stiff = rest_z(&SimParams {
+        static_contact_frequency_hz: 240.0,
+        ..d
+    });
+    assert!(
+        soft < stiff && stiff <= 0.0,
+        "can at rest: z {soft} at 30 Hz, {stiff} at 240 Hz"
+    );
+    let other = rest_z(&SimParams {
+        contact_frequency_hz: 240.0,
+        ..d
+    });
+    assert_eq!(
+        other,
+        rest_z(&d),
+        "the hand–object stiffness moved a table contact"
+    );
 }
 
 /// Issue «Physically faithful grasps» #1: the wrist had unlimited force (3.5 kN into a stand).

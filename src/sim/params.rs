@@ -17,8 +17,14 @@ pub struct SimParams {
     /// Contact stiffness as a natural frequency, Hz (default: 120). Rapier's 30 Hz let light
     /// links sink 2–8 mm into curved objects; 120 Hz gives ≤ 1.8 mm.
     pub contact_frequency_hz: f32,
-    /// Contact damping ratio (default: 10, rapier's default).
+    /// Contact damping ratio (default: 10, rapier's default), of every contact.
     pub contact_damping_ratio: f32,
+    /// Stiffness of contacts with a fixed body — the table, the stands, and the object the human
+    /// reference holds where it was photographed — as a natural frequency, Hz (default: 60,
+    /// Rapier's `static_contact_softness`, which it applies to any contact with a fixed body
+    /// instead of `contact_frequency_hz`). 120 Hz, as the hand–object contacts, makes the human
+    /// references steadier across timesteps but converges fewer trials (docs/convergence.md).
+    pub static_contact_frequency_hz: f32,
     /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
     /// It keeps ~170 constraints alive between the Karlsruhe fingers in free space, each a
     /// multibody mass-matrix solve: 0.004 m makes a Karlsruhe step ~3x and the default sweep 2x
@@ -67,6 +73,7 @@ impl Default for SimParams {
             solver_iterations: 4,
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
+            static_contact_frequency_hz: 60.0,
             prediction_distance_m: 0.02,
             self_contact_margin_m: 0.004,
             gravity: 9.81,
@@ -97,6 +104,10 @@ impl SimParams {
         pos(self.dt, "dt")?;
         pos(self.contact_frequency_hz, "contact_frequency_hz")?;
         pos(self.contact_damping_ratio, "contact_damping_ratio")?;
+        pos(
+            self.static_contact_frequency_hz,
+            "static_contact_frequency_hz",
+        )?;
         pos(self.prediction_distance_m, "prediction_distance_m")?;
         if self.prediction_distance_m > 0.1 {
             return Err(format!(

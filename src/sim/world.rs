@@ -281,6 +281,8 @@ impl SimWorld {
         ip.num_solver_iterations = params.solver_iterations;
         ip.contact_softness.natural_frequency = params.contact_frequency_hz;
         ip.contact_softness.damping_ratio = params.contact_damping_ratio;
+        ip.static_contact_softness.natural_frequency = params.static_contact_frequency_hz;
+        ip.static_contact_softness.damping_ratio = params.contact_damping_ratio;
         ip.normalized_prediction_distance = params.prediction_distance_m / ip.length_unit;
         // Sensing needs fresh contact points every step (recycling freezes them for ~5 cm).
         ip.contact_recycling = false;
