@@ -163,9 +163,9 @@ pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
     row_with_fixed_reference(id, readings, readings, probe)
 }
 
-/// Whether readings (one per setting) are converged: the same class everywhere and the VF
-/// errors within tolerance.
-fn verdict(readings: &[Reading]) -> (bool, Option<f64>, Option<f64>) {
+/// Whether readings (one per setting) are converged — the same class everywhere and the VF
+/// errors within tolerance — with the same-class test and the two spreads it judged.
+fn verdict(readings: &[Reading]) -> (bool, bool, Option<f64>, Option<f64>) {
     let same_class = readings.iter().all(|r| r.class == readings[0].class);
     let pos: Vec<Option<f64>> = readings.iter().map(|r| r.position_mm).collect();
     let ori: Vec<Option<f64>> = readings.iter().map(|r| r.orientation_deg).collect();
@@ -173,7 +173,7 @@ fn verdict(readings: &[Reading]) -> (bool, Option<f64>, Option<f64>) {
     let ok = same_class
         && ps.is_some_and(|p| p < POSITION_TOL_MM)
         && os.is_some_and(|o| o < ORIENTATION_TOL_DEG);
-    (ok, ps, os)
+    (ok, same_class, ps, os)
 }
 
 /// [`row`], with the trial's readings scored against the human reference made at the defaults
@@ -187,8 +187,7 @@ pub fn row_with_fixed_reference(
     let classes: Vec<Class> = readings.iter().map(|r| r.class.clone()).collect();
     let position_mm: Vec<Option<f64>> = readings.iter().map(|r| r.position_mm).collect();
     let orientation_deg: Vec<Option<f64>> = readings.iter().map(|r| r.orientation_deg).collect();
-    let same_class = classes.iter().all(|c| *c == classes[0]);
-    let (converged, ps, os) = verdict(readings);
+    let (converged, same_class, ps, os) = verdict(readings);
     let robot_converged = verdict(fixed).0;
     let d = &readings[0];
     let moved = |a: Option<f64>, b: Option<f64>, tol: f64| match (a, b) {
