@@ -345,14 +345,12 @@ pub(super) fn converge(
     } else {
         format!("; ensembles agree {}", agree(&ens))
     };
-    let rc = study.rows.iter().filter(|r| r.robot_converged).count();
-    let refs = &study.references;
+    let (rc, _) = study.robot_converged();
+    let (hc, hn) = study.references_converged();
     println!(
-        "converge '{}': {c} of {n} trials converged ({rc} against the defaults' human reference); {k} knife edges ({kc} of them converged){ens}; hand x scene rows agree {}; human references converge {} of {}, {:.1} s wall",
+        "converge '{}': {c} of {n} trials converged ({rc} against the defaults' human reference); {k} knife edges ({kc} of them converged){ens}; hand x scene rows agree {}; human references converge {hc} of {hn}, {:.1} s wall",
         spec.name,
         agree(&study.hand_scenes()),
-        refs.iter().filter(|r| r.converged).count(),
-        refs.len(),
         t0.elapsed().as_secs_f64()
     );
     Ok((c < n) as i32)

@@ -545,6 +545,22 @@ impl Study {
         )
     }
 
+    /// Trials converged against the human reference made at the defaults, of all.
+    pub fn robot_converged(&self) -> (usize, usize) {
+        (
+            self.rows.iter().filter(|r| r.robot_converged).count(),
+            self.rows.len(),
+        )
+    }
+
+    /// Scenes whose human reference converged, of all.
+    pub fn references_converged(&self) -> (usize, usize) {
+        (
+            self.references.iter().filter(|r| r.converged).count(),
+            self.references.len(),
+        )
+    }
+
     /// Knife edges (the probe changed the class or a VF error), of all; and of those, how many
     /// the criterion counted converged.
     pub fn knife_edges(&self) -> (usize, usize) {
@@ -565,12 +581,11 @@ impl Study {
             self.settings.join(", "),
             self.probe
         );
-        let rc = self.rows.iter().filter(|r| r.robot_converged).count();
-        let hc = self.references.iter().filter(|r| r.converged).count();
+        let (rc, _) = self.robot_converged();
+        let (hc, hn) = self.references_converged();
         let _ = writeln!(
             s,
-            "Each trial is scored against the human reference re-made at each setting. Scored against the reference made at the defaults at every setting (the reference held fixed, so only the robot's physics moves: column \"robot alone\"), {rc} of {n} converge; the references themselves converge in {hc} of {} scenes (table below the trials).\n",
-            self.references.len()
+            "Each trial is scored against the human reference re-made at each setting. Scored against the reference made at the defaults at every setting (the reference held fixed, so only the robot's physics moves: column \"robot alone\"), {rc} of {n} converge; the references themselves converge in {hc} of {hn} scenes (table below the trials).\n"
         );
         let cell = |c: &Class, e: Option<f64>| {
             let e = e.map(|p| format!(" {p:.1} mm")).unwrap_or_default();
