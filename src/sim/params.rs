@@ -25,6 +25,17 @@ pub struct SimParams {
     /// instead of `contact_frequency_hz`). 120 Hz, as the hand–object contacts, makes the human
     /// references steadier across timesteps but converges fewer trials (docs/convergence.md).
     pub static_contact_frequency_hz: f32,
+    /// Viscous damping of every rotational degree of freedom of a hand — its revolute joints and
+    /// the three rotations of its free root — N·m·s/rad (default: 0.1, the value Rapier gives
+    /// every angular multibody DoF unless told otherwise; prismatic joints get none). Rapier
+    /// makes it implicit: it adds `substep · damping` to the joint-space mass matrix, which for
+    /// a 10–70 g finger link is larger than the link's own inertia, so the effective mass of a
+    /// fingertip contact — and with it the stiffness of Rapier's mass-relative soft contacts —
+    /// falls with the timestep (docs/rapier-notes.md §5.14). The convergence study over 0–1
+    /// (docs/convergence.md "Joint damping"): 21 of 84 trials converge without damping, 48 at
+    /// 0.1, 58 at 0.3 — but at 0.3 the human references' fingers, closing under gains tuned at
+    /// 0.1, no longer stall within the closing timeout, so 0.3 is not the default.
+    pub joint_damping: f32,
     /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
     /// It keeps ~170 constraints alive between the Karlsruhe fingers in free space, each a
     /// multibody mass-matrix solve: 0.004 m makes a Karlsruhe step ~3x and the default sweep 2x
@@ -74,6 +85,7 @@ impl Default for SimParams {
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
             static_contact_frequency_hz: 60.0,
+            joint_damping: 0.1,
             prediction_distance_m: 0.02,
             self_contact_margin_m: 0.004,
             gravity: 9.81,
@@ -108,6 +120,12 @@ impl SimParams {
             self.static_contact_frequency_hz,
             "static_contact_frequency_hz",
         )?;
+        if !(self.joint_damping.is_finite() && self.joint_damping >= 0.0) {
+            return Err(format!(
+                "joint_damping must be >= 0, got {}",
+                self.joint_damping
+            ));
+        }
         pos(self.prediction_distance_m, "prediction_distance_m")?;
         if self.prediction_distance_m > 0.1 {
             return Err(format!(

@@ -792,6 +792,11 @@ fn build_hand(
     }
     if let Some(h) = joint_h.iter().flatten().next() {
         let (mb, _) = pw.multibody_joints.get_mut(*h).expect("inserted");
+        // Rapier gives each angular DoF (revolute joints, the free root's rotations) a damping
+        // of 0.1 and every other DoF none; `joint_damping` replaces the former.
+        for d in mb.damping_mut().iter_mut().filter(|d| **d != 0.0) {
+            *d = params.joint_damping;
+        }
         mb.forward_kinematics(&pw.bodies, true);
         mb.update_rigid_bodies(&mut pw.bodies, true);
     }
