@@ -616,10 +616,10 @@ fn number_after(out: &str, label: &str) -> f32 {
 #[test]
 fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
     let rise = |out: &str| number_after(out, "object rose");
-    // At the defaults Barrett Power Sphere 5 cm off at 180 deg rises ~20 mm beyond the lift
+    // At the defaults Barrett Power Sphere 5 cm off at 120 deg rises ~23 mm beyond the lift
     // (docs/convergence.md); Barrett Large Diameter follows the arm.
     for (scene, error, climbs) in [
-        ("power_sphere", "5cm@180deg", true),
+        ("power_sphere", "5cm@120deg", true),
         ("large_diameter", "0", false),
     ] {
         let path = format!("scenes/{scene}.json");

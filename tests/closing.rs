@@ -360,34 +360,38 @@ fn contacts_with_fixed_bodies_take_the_static_stiffness() {
     );
 }
 
-/// `joint_damping` is the viscous damping of the hand's joints: a Barrett finger closing in
-/// free space under its velocity servo (force-based, gain `close_damping` 2 N·m·s/rad, 1.5
-/// rad/s commanded) runs at the commanded speed without it and slower with it, by about the
-/// servo's share `g / (g + d)` of the total damping (the coupled distal joint adds its own).
+/// Joint damping is viscous: a Barrett finger closing in free space under its velocity servo
+/// (force-based, gain `close_damping` 2 N·m·s/rad, 1.5 rad/s commanded) runs at the commanded
+/// speed without damping and slower with it, by about the servo's share `g / (g + d)` (the
+/// coupled distal joint adds its own). The hand's own `gains.damping` (0.3 in
+/// hands/barrett/hand.json) wins over the simulation's `joint_damping`, which applies to hands
+/// that give none.
 #[test]
 fn joint_damping_slows_a_finger_closing_in_free_space() {
-    let hand = load_hand("barrett");
-    let pre = hand.preshape("wrap").unwrap();
-    let j = hand.tree.joint("f1_j2").unwrap();
-    let speed = |damping: f32| {
+    let shipped = load_hand("barrett");
+    assert_eq!(shipped.damping, Some(0.3));
+    let mut bare = shipped.clone();
+    bare.damping = None;
+    for g in &mut bare.gains {
+        g.damping = None;
+    }
+    let pre = shipped.preshape("wrap").unwrap();
+    let j = shipped.tree.joint("f1_j2").unwrap();
+    let speed = |hand: &graspmap::model::HandModel, damping: f32| {
         let p = SimParams {
             joint_damping: damping,
             close_timeout_s: 0.4,
             ..SimParams::default()
         };
-        let mut w = in_free_space(
-            &hand,
-            pre,
-            Pose::from_translation(Vec3::new(0.0, 0.0, 0.5)),
-            &p,
-        );
+        let base = Pose::from_translation(Vec3::new(0.0, 0.0, 0.5));
+        let mut w = in_free_space(hand, pre, base, &p);
         let mut peak = 0.0f32;
-        close(&hand, &mut w, pre, &p, |w| {
+        close(hand, &mut w, pre, &p, |w| {
             peak = peak.max(w.joint_velocity(j))
         });
         peak
     };
-    let (free, damped) = (speed(0.0), speed(0.3));
+    let (free, damped) = (speed(&bare, 0.0), speed(&bare, 0.3));
     assert!(
         (free - 1.5).abs() < 0.05,
         "undamped finger runs at {free} rad/s, commanded 1.5"
@@ -395,6 +399,11 @@ fn joint_damping_slows_a_finger_closing_in_free_space() {
     assert!(
         damped < 1.5 * 2.0 / 2.3 + 0.02 && damped > 1.5 * 2.0 / 2.6,
         "damped finger runs at {damped} rad/s (undamped {free})"
+    );
+    assert_eq!(
+        speed(&shipped, 0.0),
+        damped,
+        "hand.json's damping gives way to joint_damping"
     );
 }
 

@@ -127,13 +127,13 @@ fn known_fixture_distance_is_geometric() {
 
 #[test]
 fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
-    // Barrett Large Diameter with the can believed 5 cm off at 60 deg: f1's side meets the can
-    // first; f1 has no pad there, so only its joint torque can report it.
+    // Barrett Small Diameter with the handle believed 5 cm off at 60 deg: f1's knuckle meets
+    // the handle first; f1 has no pad there, so only its joint torque can report it.
     use graspmap::execute::trial::human_grasp_centre;
     use graspmap::execute::{run_trial, ControllerParams, ObjectError, TrialSpec};
     let hand = load_hand("barrett");
     let human = load_hand("human");
-    let sc = graspmap::model::Scene::load(&repo().join("scenes/large_diameter.json")).unwrap();
+    let sc = graspmap::model::Scene::load(&repo().join("scenes/small_diameter.json")).unwrap();
     let err = ObjectError::parse("5cm@60deg").unwrap();
     let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
     let t = run_trial(

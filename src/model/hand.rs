@@ -72,6 +72,12 @@ pub struct Gains {
     /// along its own axis, which is what makes it stiff against an object.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub armature: f32,
+    /// Viscous damping of the joint, N·m·s/rad (N·s/m for a slider) (default: the simulation's
+    /// `joint_damping`, 0.1). Given in the hand-level `gains`, it also damps the rotations of
+    /// the hand's free root. A geared drive is damped far more than a human joint; Rapier makes
+    /// the damping implicit (docs/rapier-notes.md §5.14, docs/convergence.md "Joint damping").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping: Option<f32>,
 }
 fn is_zero(x: &f32) -> bool {
     *x == 0.0
@@ -92,6 +98,7 @@ impl Default for Gains {
             hold_damping: d_hold_c(),
             close_damping: d_close_c(),
             armature: 0.0,
+            damping: None,
         }
     }
 }
@@ -181,6 +188,9 @@ pub struct HandModel {
     pub joint_torque_threshold_nm: f32,
     /// Motor gains per actuated joint (index = JointId; unused for others).
     pub gains: Vec<Gains>,
+    /// The hand-level `gains.damping` (also the free root's rotational damping); `None`: the
+    /// simulation's `joint_damping`.
+    pub damping: Option<f32>,
     /// Clutches (empty for hands without one).
     pub clutches: Vec<Clutch>,
     /// Preshapes by name.
@@ -457,12 +467,30 @@ impl HandModel {
             ));
         }
         // Gains.
+        if let Some(d) = raw.gains.damping {
+            if !(d.is_finite() && (0.0..=1e3).contains(&d)) {
+                return Err(Error::invalid(
+                    &hand_json,
+                    "gains.damping",
+                    "must be a finite number in [0, 1000]",
+                ));
+            }
+        }
         let mut gains = vec![raw.gains; tree.joints.len()];
         for (n, g) in &raw.joint_gains {
             let j = joint(n, &format!("joint_gains '{n}'"), &hand_json)?;
             gains[j.0] = *g;
         }
         for (j, g) in gains.iter().enumerate() {
+            if let Some(d) = g.damping {
+                if !(d.is_finite() && (0.0..=1e3).contains(&d)) {
+                    return Err(Error::invalid(
+                        &hand_json,
+                        format!("joint_gains '{}'.damping", tree.joints[j].name),
+                        "must be a finite number in [0, 1000]",
+                    ));
+                }
+            }
             if !(g.armature.is_finite() && (0.0..=1e3).contains(&g.armature)) {
                 return Err(Error::invalid(
                     &hand_json,
@@ -614,6 +642,7 @@ impl HandModel {
             palm_pad,
             tactile_threshold_n: raw.tactile_threshold_n,
             joint_torque_threshold_nm: raw.joint_torque_threshold_nm,
+            damping: raw.gains.damping,
             gains,
             clutches,
             preshapes,

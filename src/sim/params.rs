@@ -25,16 +25,18 @@ pub struct SimParams {
     /// instead of `contact_frequency_hz`). 120 Hz, as the hand–object contacts, makes the human
     /// references steadier across timesteps but converges fewer trials (docs/convergence.md).
     pub static_contact_frequency_hz: f32,
-    /// Viscous damping of every rotational degree of freedom of a hand — its revolute joints and
-    /// the three rotations of its free root — N·m·s/rad (default: 0.1, the value Rapier gives
-    /// every angular multibody DoF unless told otherwise; prismatic joints get none). Rapier
-    /// makes it implicit: it adds `substep · damping` to the joint-space mass matrix, which for
-    /// a 10–70 g finger link is larger than the link's own inertia, so the effective mass of a
-    /// fingertip contact — and with it the stiffness of Rapier's mass-relative soft contacts —
-    /// falls with the timestep (docs/rapier-notes.md §5.14). The convergence study over 0–1
-    /// (docs/convergence.md "Joint damping"): 21 of 84 trials converge without damping, 48 at
-    /// 0.1, 58 at 0.3 — but at 0.3 the human references' fingers, closing under gains tuned at
-    /// 0.1, no longer stall within the closing timeout, so 0.3 is not the default.
+    /// Viscous damping of every rotational degree of freedom of a hand that does not give its
+    /// own (hand.json `gains.damping`: the Barrett and Karlsruhe hands do) — its revolute joints
+    /// and the three rotations of its free root — N·m·s/rad (default: 0.1, the value Rapier
+    /// gives every angular multibody DoF unless told otherwise; prismatic joints get none).
+    /// Rapier makes it implicit: it adds `substep · damping` to the joint-space mass matrix,
+    /// which for a 10–70 g finger link is larger than the link's own inertia, so the effective
+    /// mass of a fingertip contact — and with it the stiffness of Rapier's mass-relative soft
+    /// contacts — falls with the timestep (docs/rapier-notes.md §5.14). The convergence study
+    /// over 0–1 (docs/convergence.md "Joint damping"): 21 of 84 trials converge without
+    /// damping, 48 at 0.1, 58 at 0.3 for every hand — but at 0.3 the human references'
+    /// fingers, closing under gains tuned at 0.1, no longer stall within the closing timeout,
+    /// hence 0.3 for the robots' geared drives only.
     pub joint_damping: f32,
     /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
     /// It keeps ~170 constraints alive between the Karlsruhe fingers in free space, each a

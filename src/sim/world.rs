@@ -793,12 +793,22 @@ fn build_hand(
     if let Some(h) = joint_h.iter().flatten().next() {
         let (mb, _) = pw.multibody_joints.get_mut(*h).expect("inserted");
         // Rapier gives each angular DoF (revolute joints, the free root's rotations) a damping
-        // of 0.1 and every other DoF none; `joint_damping` replaces the former.
+        // of 0.1 and every other DoF none; the hand's own damping (hand.json `gains.damping`)
+        // or else `joint_damping` replaces the former, and per-joint values follow below.
+        let hand_damping = hand.damping.unwrap_or(params.joint_damping);
         for d in mb.damping_mut().iter_mut().filter(|d| **d != 0.0) {
-            *d = params.joint_damping;
+            *d = hand_damping;
         }
         mb.forward_kinematics(&pw.bodies, true);
         mb.update_rigid_bodies(&mut pw.bodies, true);
+    }
+    for (ji, _) in tree.joints.iter().enumerate() {
+        let (Some(h), Some(d)) = (joint_h[ji], hand.gains[ji].damping) else {
+            continue;
+        };
+        let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
+        let dof = mb.link(id).expect("link exists").assembly_id();
+        mb.damping_mut()[dof] = d;
     }
     Ok(HandRig {
         wrist,
