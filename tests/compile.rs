@@ -139,6 +139,30 @@ fn hand_json_unknown_field_is_rejected() {
     );
 }
 
+/// A negative joint damping in hand.json is named with its field, hand-level and per joint.
+#[test]
+fn hand_json_negative_damping_is_rejected() {
+    let e = broken_hand_error(
+        "hand_negative_damping",
+        "barrett",
+        "hand.json",
+        "\"close_damping\": 2.0,\n    \"damping\": 0.3",
+        "\"close_damping\": 2.0,\n    \"damping\": -0.3",
+    );
+    assert!(
+        e.contains("hand.json") && e.contains("gains.damping"),
+        "{e}"
+    );
+    let e = broken_hand_error(
+        "joint_negative_damping",
+        "barrett",
+        "hand.json",
+        "\"close_damping\": 5.0,\n      \"damping\": 0.3",
+        "\"close_damping\": 5.0,\n      \"damping\": -1",
+    );
+    assert!(e.contains("joint_gains 'f1_j1'.damping"), "{e}");
+}
+
 #[test]
 fn mapping_to_unknown_preshape_is_rejected() {
     let e = broken_hand_error(

@@ -802,11 +802,11 @@ fn build_hand(
         mb.forward_kinematics(&pw.bodies, true);
         mb.update_rigid_bodies(&mut pw.bodies, true);
     }
-    for (ji, _) in tree.joints.iter().enumerate() {
-        let (Some(h), Some(d)) = (joint_h[ji], hand.gains[ji].damping) else {
+    for (h, g) in joint_h.iter().zip(&hand.gains) {
+        let (Some(h), Some(d)) = (h, g.damping) else {
             continue;
         };
-        let (mb, id) = pw.multibody_joints.get_mut(h).expect("inserted");
+        let (mb, id) = pw.multibody_joints.get_mut(*h).expect("inserted");
         let dof = mb.link(id).expect("link exists").assembly_id();
         mb.damping_mut()[dof] = d;
     }
