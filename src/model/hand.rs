@@ -466,15 +466,20 @@ impl HandModel {
                 "must be a finite number > 0",
             ));
         }
-        // Gains.
-        if let Some(d) = raw.gains.damping {
-            if !(d.is_finite() && (0.0..=1e3).contains(&d)) {
-                return Err(Error::invalid(
+        // Gains: damping and armature in [0, 1000].
+        let in_range = |v: f32, field: String| {
+            if v.is_finite() && (0.0..=1e3).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::invalid(
                     &hand_json,
-                    "gains.damping",
+                    field,
                     "must be a finite number in [0, 1000]",
-                ));
+                ))
             }
+        };
+        if let Some(d) = raw.gains.damping {
+            in_range(d, "gains.damping".into())?;
         }
         let mut gains = vec![raw.gains; tree.joints.len()];
         for (n, g) in &raw.joint_gains {
@@ -482,22 +487,11 @@ impl HandModel {
             gains[j.0] = *g;
         }
         for (j, g) in gains.iter().enumerate() {
+            let name = &tree.joints[j].name;
             if let Some(d) = g.damping {
-                if !(d.is_finite() && (0.0..=1e3).contains(&d)) {
-                    return Err(Error::invalid(
-                        &hand_json,
-                        format!("joint_gains '{}'.damping", tree.joints[j].name),
-                        "must be a finite number in [0, 1000]",
-                    ));
-                }
+                in_range(d, format!("joint_gains '{name}'.damping"))?;
             }
-            if !(g.armature.is_finite() && (0.0..=1e3).contains(&g.armature)) {
-                return Err(Error::invalid(
-                    &hand_json,
-                    format!("joint_gains '{}'.armature", tree.joints[j].name),
-                    "must be a finite number in [0, 1000]",
-                ));
-            }
+            in_range(g.armature, format!("joint_gains '{name}'.armature"))?;
         }
         // Clutches.
         let mut clutches = Vec::new();
