@@ -111,7 +111,11 @@ fn main() {
                         vfs,
                         parts,
                         t.physics.start_penetration_m * 1e3,
-                        if t.close.timed_out { " TO" } else { "" }
+                        if t.close.timed_out {
+                            " TO".to_string()
+                        } else {
+                            format!(" {:.2}s", t.close.duration_s)
+                        }
                     );
                     seen.push((links, vfs));
                 }

@@ -125,7 +125,7 @@ fn karlsruhe_perfect_data_every_grasp() {
 /// photo-tagged grasps name (hands/human/references.json: palm and proximal and distal
 /// phalanges for Large Diameter, thumb and index pads at ≥ 2 N for Pinch, no palm for
 /// Precision Disc, …), do not shove their object, and keep their links' fingers and VF count
-/// when the timestep is halved (and their VFs within 3 mm / 5°, where the docs say so).
+/// when the timestep is halved, their VFs within 1.5 mm / 3°.
 #[test]
 fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
     let human = load_hand("human");
@@ -181,21 +181,18 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
             classes[0], classes[1],
             "{s}: fingers / VF count change with dt"
         );
-        // Its VFs stay within the convergence study's 3 mm / 5° when dt is halved — except
-        // Power Sphere (2.3 mm / 5.3°) and Precision Disc (the thumb on the lid's edge, 13.8°),
-        // which `graspmap converge` reports as not converged (docs/convergence.md, "Where a
-        // change comes from").
+        // Its VFs stay within the convergence study's 3 mm / 5° when dt is halved — all six
+        // since the human joints are damped like the robots' (at 0.1 Power Sphere moved 5.3°
+        // and Precision Disc, its thumb on the lid's edge, 13.8°: docs/convergence.md, "Joint
+        // damping"); measured ≤ 0.8 mm / 1.6° at dt/4, so 1.5 mm / 3° here.
         let c = graspmap::vf::compare(&decs[1], &decs[0]);
         let (p, o) = (
             c.position_error_mm.unwrap(),
             c.orientation_error_deg.unwrap(),
         );
-        let steady = p < 3.0 && o < 5.0;
-        let known_unsteady = ["power_sphere", "precision_disc"].contains(&s);
         assert!(
-            steady != known_unsteady,
-            "{s}: VFs move {p:.1} mm / {o:.1}° at dt/2 (documented as {})",
-            if known_unsteady { "moving" } else { "steady" }
+            p < 1.5 && o < 3.0,
+            "{s}: VFs move {p:.1} mm / {o:.1}° at dt/2"
         );
     }
 }

@@ -26,17 +26,18 @@ pub struct SimParams {
     /// references steadier across timesteps but converges fewer trials (docs/convergence.md).
     pub static_contact_frequency_hz: f32,
     /// Viscous damping of every rotational degree of freedom of a hand that does not give its
-    /// own (hand.json `gains.damping`: the Barrett and Karlsruhe hands do) — its revolute joints
-    /// and the three rotations of its free root — N·m·s/rad (default: 0.1, the value Rapier
-    /// gives every angular multibody DoF unless told otherwise; prismatic joints get none).
+    /// own (hand.json `gains.damping`: the Barrett, Karlsruhe and human hands do) — its
+    /// revolute joints and the three rotations of its free root — N·m·s/rad (default: 0.1, the
+    /// value Rapier gives every angular multibody DoF unless told otherwise; prismatic joints
+    /// get none).
     /// Rapier makes it implicit: it adds `substep · damping` to the joint-space mass matrix,
     /// which for a 10–70 g finger link is larger than the link's own inertia, so the effective
     /// mass of a fingertip contact — and with it the stiffness of Rapier's mass-relative soft
     /// contacts — falls with the timestep (docs/rapier-notes.md §5.14). The convergence study
     /// over 0–1 (docs/convergence.md "Joint damping"): 21 of 84 trials converge without
-    /// damping, 48 at 0.1, 58 at 0.3 for every hand — but at 0.3 the human references'
-    /// fingers, closing under gains tuned at 0.1, no longer stall within the closing timeout,
-    /// hence 0.3 for the robots' geared drives only.
+    /// damping, 48 at 0.1, 58 at 0.3 for every hand, which the Barrett, Karlsruhe and human
+    /// hands give (the human references then close in up to 3.9 s, hence `close_timeout_s`
+    /// 5 s).
     pub joint_damping: f32,
     /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
     /// It keeps ~170 constraints alive between the Karlsruhe fingers in free space, each a
@@ -61,7 +62,8 @@ pub struct SimParams {
     pub stall_velocity: f32,
     /// ... for at least this long, s (default: 0.05).
     pub stall_dwell_s: f32,
-    /// Closing gives up after this long, s (default: 3).
+    /// Closing gives up after this long, s (default: 5; the human references, damped like the
+    /// robots, close in up to 3.9 s).
     pub close_timeout_s: f32,
     /// Time to settle the preshape before anything moves, s (default: 0.05).
     pub settle_s: f32,
@@ -94,7 +96,7 @@ impl Default for SimParams {
             hand_friction: 0.8,
             stall_velocity: 0.15,
             stall_dwell_s: 0.05,
-            close_timeout_s: 3.0,
+            close_timeout_s: 5.0,
             settle_s: 0.05,
             arm_force_limit_n: 150.0,
             arm_torque_limit_nm: 15.0,
