@@ -154,6 +154,12 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
                     .map(|c| &c.link)
                     .collect::<Vec<_>>()
             );
+            // Its fingers came to rest on the object, not frozen mid-motion by the timeout.
+            assert!(
+                !t.close.timed_out,
+                "{s} at dt/{div}: closing timed out after {:.2} s",
+                t.close.duration_s
+            );
             assert!(
                 t.physics.object_displacement_close_m < 0.005,
                 "{s}: the reference shoved its object {:.1} mm",
