@@ -1,8 +1,8 @@
 // A human reference's contact depth and force on one link, every 0.1 s of closing, at dt, dt/2
 // and dt/4 (development aid, not part of the harness; docs/convergence.md "Joint damping").
 //   cargo run --release --example contact_depth SCENE LINK      e.g. power_sphere little_dist
+use graspmap::execute::human_reference_world;
 use graspmap::model::{HandModel, Scene};
-use graspmap::sim::world::{Mount, SimWorld};
 use graspmap::sim::SimParams;
 use std::path::Path;
 fn main() {
@@ -13,25 +13,7 @@ fn main() {
     for div in [1.0f32, 2.0, 4.0] {
         let mut sim = SimParams::default();
         sim.dt /= div;
-        let entry = human.mapping_for(scene.grasp).unwrap();
-        let pre = human.preshape(&entry.preshape).unwrap();
-        let base = scene.world_t_object * scene.object_t_palm * human.base_t_palm().inverse();
-        let mut w = SimWorld::build_mounted(
-            &human,
-            base,
-            &human.tree.expand(&pre.open),
-            (&scene.object, scene.world_t_object),
-            &scene.fixtures,
-            &sim,
-            Mount::Rigid,
-        )
-        .unwrap();
-        w.fix_object();
-        graspmap::sim::close::hold_open(&human, &mut w, pre);
-        for _ in 0..(sim.settle_s / sim.dt).round() as usize {
-            w.drive_wrist(base);
-            w.step();
-        }
+        let (mut w, pre, _) = human_reference_world(&human, &scene, &sim).unwrap();
         let mut next = 0.0f32;
         let t0 = w.t;
         println!("== dt/{div}");

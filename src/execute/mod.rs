@@ -10,4 +10,4 @@ pub mod trial;
 
 pub use robot::{ControllerParams, RobotTask};
 pub use spec::{ObjectError, TrialSpec};
-pub use trial::{run_human_reference, run_trial, run_trial_timed, Trial};
+pub use trial::{human_reference_world, run_human_reference, run_trial, run_trial_timed, Trial};

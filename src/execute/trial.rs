@@ -441,7 +441,14 @@ pub fn run_human_reference(human: &HandModel, scene: &Scene, sim: &SimParams) ->
     guard(|| run_human_reference_inner(human, scene, sim))
 }
 
-fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
+/// The human reference's world, settled in the open preshape and ready to close: the palm
+/// rigidly at p_h→o on the true object pose, the object fixed. Returns the world, the preshape
+/// and the hand's start penetration, m (before settling).
+pub fn human_reference_world<'h>(
+    human: &'h HandModel,
+    scene: &Scene,
+    sim: &SimParams,
+) -> Result<(SimWorld, &'h crate::model::hand::Preshape, f32)> {
     let entry = human.mapping_for(scene.grasp)?;
     let pre = human.preshape(&entry.preshape)?;
     let world_t_palm = scene.world_t_object * scene.object_t_palm;
@@ -464,6 +471,11 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
         w.drive_wrist(base);
         w.step();
     }
+    Ok((w, pre, start_penetration_m))
+}
+
+fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {
+    let (mut w, pre, start_penetration_m) = human_reference_world(human, scene, sim)?;
     let mut monitor = crate::sim::monitor::Monitor::default();
     monitor.record.start_penetration_m = start_penetration_m;
     monitor.close_started(&w);
