@@ -696,3 +696,86 @@ fn penetration_depth_near_a_cylinder_rim_is_the_geometric_one() {
         );
     }
 }
+
+#[test]
+fn the_per_step_readout_is_the_named_readout_and_its_depth_peaks_bit_for_bit() {
+    // The controller and the monitor read contacts every step through `Readout` (ids, no
+    // names, no depths, reused buffers) and raise penetration peaks only where a cheap bound
+    // says a pair could; both must be exactly what the named read-out with every depth gives.
+    use graspmap::sim::contacts::{hand_contacts_any, penetration_peaks, Readout};
+    use std::collections::BTreeMap;
+    let human = load_hand("human");
+    let sim = SimParams::default();
+    for scene in ["large_diameter", "pinch"] {
+        let sc =
+            graspmap::model::Scene::load(&repo().join(format!("scenes/{scene}.json"))).unwrap();
+        let (mut w, pre, _) = graspmap::execute::human_reference_world(&human, &sc, &sim).unwrap();
+        let mut readout = Readout::default();
+        let (mut exact, mut bounded) = (
+            BTreeMap::<String, f32>::new(),
+            BTreeMap::<String, f32>::new(),
+        );
+        let (mut points, mut skipped) = (0usize, 0usize);
+        close(&human, &mut w, pre, &sim, |w| {
+            let named = hand_contacts_any(&human, w);
+            let touching = readout.touching(&human, w);
+            assert_eq!(named.len(), touching.len(), "{scene} at {} s", w.t);
+            for (n, t) in named.iter().zip(touching) {
+                assert_eq!(n.link, human.tree.link_ref(t.link).name);
+                let finger = t.finger.map(|f| human.fingers[f.0].name.as_str());
+                assert_eq!(n.finger, finger.unwrap_or("unassigned"));
+                let pad = t.pad.map(|(p, c)| (human.pads[p].name.clone(), c));
+                assert_eq!(n.pad, pad);
+                let bits = |v: [f32; 3]| v.map(f32::to_bits);
+                assert_eq!(bits(n.point), bits(t.point), "{scene} {}", n.link);
+                assert_eq!(bits(n.normal), bits(t.normal), "{scene} {}", n.link);
+                assert_eq!(
+                    n.force_n.to_bits(),
+                    t.force_n.to_bits(),
+                    "{scene} {}",
+                    n.link
+                );
+                let e = exact.entry(n.body.clone()).or_insert(0.0);
+                *e = e.max(n.depth_m);
+            }
+            points += named.len();
+            penetration_peaks(w, |b, bound, depth| {
+                let name = if b == graspmap::sim::world::ColliderTag::Object {
+                    "object".to_string()
+                } else {
+                    match b {
+                        graspmap::sim::world::ColliderTag::Fixture(i) => format!("fixture{i}"),
+                        _ => unreachable!("hand pairs are with the object or fixtures"),
+                    }
+                };
+                let d = depth();
+                assert!(d <= bound, "{scene}: depth {d} above its bound {bound}");
+                let p = bounded.entry(name).or_insert(0.0);
+                if bound <= *p {
+                    skipped += 1;
+                } else {
+                    *p = p.max(d);
+                }
+            });
+        });
+        assert!(
+            points > 100,
+            "{scene}: the hand closed on the object ({points} points)"
+        );
+        assert!(skipped > 0, "{scene}: the bound never spared a depth");
+        assert_eq!(
+            exact.len(),
+            bounded.len(),
+            "{scene}: {exact:?} vs {bounded:?}"
+        );
+        for (k, v) in &exact {
+            assert_eq!(
+                v.to_bits(),
+                bounded[k].to_bits(),
+                "{scene} {k}: {v} vs {}",
+                bounded[k]
+            );
+        }
+        assert!(exact["object"] > 0.0, "{scene}: some depth was measured");
+    }
+}

@@ -6,7 +6,7 @@ use graspmap::execute::sensing::{KnownFixtures, Senses, Sensor};
 use graspmap::math::{Pose, Quat, Vec3};
 use graspmap::model::{HandModel, ObjectModel};
 use graspmap::sim::close::hold_open;
-use graspmap::sim::contacts::hand_contacts_any;
+use graspmap::sim::contacts::Readout;
 use graspmap::sim::{SimParams, SimWorld};
 
 fn object(name: &str) -> ObjectModel {
@@ -64,18 +64,19 @@ fn press_palm_down(
     let mut felt = Vec::new();
     let mut peak: f32 = 0.0;
     let mut p = world_t_palm;
+    let mut readout = Readout::default();
     for _ in 0..2000 {
         p.translation.z -= 0.05 * params.dt;
         w.drive_wrist(p * hand.base_t_palm().inverse());
         w.step();
-        let contacts = hand_contacts_any(hand, &w);
+        let contacts = readout.touching(hand, &w);
         let pad = contacts
             .iter()
-            .filter(|c| c.pad.as_ref().is_some_and(|x| x.0 == "palm"))
+            .filter(|c| c.pad.is_some_and(|x| hand.pads[x.0].name == "palm"))
             .map(|c| c.force_n)
             .sum::<f32>();
         peak = peak.max(pad);
-        felt.extend(senses.feel(hand, &w, &contacts));
+        felt.extend(senses.feel(hand, &w, contacts));
         if pad > 1.0 {
             break;
         }

@@ -10,7 +10,7 @@ use crate::math::{Pose, Vec3};
 use crate::model::hand::{MappingEntry, Preshape};
 use crate::model::HandModel;
 use crate::sim::close::{close, hold_open, sample, CloseOutcome, JointSample};
-use crate::sim::contacts::{hand_contacts_any, pad_reading, HandContact};
+use crate::sim::contacts::{pad_cells, Readout, Touching};
 use crate::sim::{SimParams, SimWorld};
 use serde::{Deserialize, Serialize};
 
@@ -152,8 +152,9 @@ pub struct RobotIo<'a> {
     /// The harness's record of the trial's physics (peaks, object motion); the controller
     /// never reads it.
     pub(crate) monitor: crate::sim::monitor::Monitor,
-    /// The last step's physical hand contacts (read once per step; sensors filter them).
-    contacts: Vec<HandContact>,
+    /// The last step's physical hand contacts (read once per step into reused buffers;
+    /// sensors filter them).
+    readout: Readout,
 }
 
 /// One trace sample.
@@ -187,7 +188,7 @@ impl<'a> RobotIo<'a> {
             trace: Vec::new(),
             trace_every: trace_every.max(1),
             monitor: Default::default(),
-            contacts: Vec::new(),
+            readout: Readout::default(),
         }
     }
     /// Simulated time, s.
@@ -195,12 +196,11 @@ impl<'a> RobotIo<'a> {
         self.w.t
     }
     fn record(&mut self) {
-        let contacts = hand_contacts_any(self.hand, self.w);
+        let contacts = self.readout.touching(self.hand, self.w);
         if self.w.steps % self.trace_every as u64 == 0 {
-            self.trace.push(trace_sample(self.hand, self.w, &contacts));
+            self.trace.push(trace_sample(self.hand, self.w, contacts));
         }
-        self.monitor.observe(self.hand, self.w, &contacts);
-        self.contacts = contacts;
+        self.monitor.observe(self.hand, self.w, contacts);
     }
     /// Commands the wrist (hand base pose) for the next step and steps the world.
     pub fn step_to(&mut self, world_t_base: Pose) {
@@ -223,7 +223,7 @@ impl<'a> RobotIo<'a> {
     }
     /// What the hand's sensors report this step (pads, joint torques; `sensing`).
     pub fn feel(&self, senses: &mut Senses) -> Option<super::sensing::Felt> {
-        senses.feel(self.hand, self.w, &self.contacts)
+        senses.feel(self.hand, self.w, self.readout.last())
     }
     /// Holds the open preshape.
     pub fn hold_open(&mut self, pre: &Preshape) {
@@ -235,17 +235,19 @@ impl<'a> RobotIo<'a> {
         let every = self.trace_every as u64;
         let mut trace = std::mem::take(&mut self.trace);
         let mut monitor = std::mem::take(&mut self.monitor);
+        let mut readout = std::mem::take(&mut self.readout);
         monitor.close_started(self.w);
         let out = close(hand, self.w, pre, params, |w| {
-            let contacts = hand_contacts_any(hand, w);
+            let contacts = readout.touching(hand, w);
             if w.steps % every == 0 {
-                trace.push(trace_sample(hand, w, &contacts));
+                trace.push(trace_sample(hand, w, contacts));
             }
-            monitor.observe_closing(hand, w, &contacts);
+            monitor.observe_closing(hand, w, contacts);
         });
         monitor.close_ended(self.w);
         self.trace = trace;
         self.monitor = monitor;
+        self.readout = readout;
         out
     }
     /// Marks the start of a trial phase (for the wall-time profile only).
@@ -262,7 +264,7 @@ impl<'a> RobotIo<'a> {
     }
 }
 
-fn trace_sample(hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) -> TraceSample {
+fn trace_sample(hand: &HandModel, w: &SimWorld, contacts: &[Touching]) -> TraceSample {
     let wrist = w.wrist_pose();
     let q = wrist.rotation;
     TraceSample {
@@ -270,7 +272,7 @@ fn trace_sample(hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) -> Tra
         wrist: crate::math::arr(wrist.translation),
         wrist_xyzw: [q.x, q.y, q.z, q.w],
         object: Some(w.object_pose().into()),
-        palm_cells: pad_reading(hand, hand.palm_pad, contacts),
+        palm_cells: pad_cells(hand, hand.palm_pad, contacts),
     }
 }
 

@@ -8,7 +8,7 @@
 use crate::math::{Pose, Vec3};
 use crate::model::urdf::shape_of;
 use crate::model::{HandModel, JointId, ObjectModel};
-use crate::sim::contacts::HandContact;
+use crate::sim::contacts::Touching;
 use crate::sim::SimWorld;
 use rapier3d::geometry::SharedShape;
 use serde::{Deserialize, Serialize};
@@ -119,27 +119,22 @@ impl Senses {
 
     /// The strongest touch this step that the hand's own sensors report and that is not on a
     /// known fixture: the palm pad first, then a fingertip pad, then a finger joint torque.
-    /// `contacts` are the step's physical contacts (`contacts::hand_contacts_any`); only those
+    /// `contacts` are the step's physical contacts (`contacts::Readout::touching`); only those
     /// on a pad cell are felt as touches.
-    pub fn feel(
-        &mut self,
-        hand: &HandModel,
-        w: &SimWorld,
-        contacts: &[HandContact],
-    ) -> Option<Felt> {
+    pub fn feel(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[Touching]) -> Option<Felt> {
         let k = (w.pw.integration_parameters.dt / TORQUE_FILTER_S).min(1.0);
         for (j, f) in self.filtered.iter_mut().enumerate() {
             if let (Some(f), Some(now)) = (f.as_mut(), w.joint_motor_torque(JointId(j))) {
                 *f += k * (now - *f);
             }
         }
-        let palm_pad = &hand.pads[hand.palm_pad].name;
+        let palm_pad = hand.palm_pad;
+        let on_palm = |c: &Touching| c.pad.is_some_and(|p| p.0 == palm_pad);
         let pad_touch = contacts
             .iter()
             .filter(|c| c.pad.is_some() && c.force_n >= hand.tactile_threshold_n)
             .filter(|c| self.fixtures.distance_to(crate::math::vec3(c.point)) > FIXTURE_TOL_M)
             .max_by(|x, y| {
-                let on_palm = |c: &HandContact| c.pad.as_ref().is_some_and(|p| p.0 == *palm_pad);
                 on_palm(x)
                     .cmp(&on_palm(y))
                     .then(x.force_n.total_cmp(&y.force_n))
@@ -147,11 +142,14 @@ impl Senses {
         if let Some(c) = pad_touch {
             return Some(Felt {
                 sensor: Sensor::Pad,
-                link: c.link.clone(),
-                finger: c.finger.clone(),
+                link: hand.tree.link_ref(c.link).name.clone(),
+                finger: c
+                    .finger
+                    .map(|f| hand.fingers[f.0].name.clone())
+                    .unwrap_or_else(|| "unassigned".into()),
                 point: crate::math::vec3(c.point),
                 reading: c.force_n,
-                palm: c.pad.as_ref().is_some_and(|p| p.0 == *palm_pad),
+                palm: on_palm(c),
             });
         }
         self.joint_torque_touch(hand, w)

@@ -479,8 +479,9 @@ fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) 
     let mut monitor = crate::sim::monitor::Monitor::default();
     monitor.record.start_penetration_m = start_penetration_m;
     monitor.close_started(&w);
+    let mut readout = crate::sim::contacts::Readout::default();
     let close = crate::sim::close::close(human, &mut w, pre, sim, |w| {
-        monitor.observe_closing(human, w, &crate::sim::contacts::hand_contacts_any(human, w));
+        monitor.observe_closing(human, w, readout.touching(human, w));
     });
     monitor.close_ended(&w);
     let closed = Closed::take(human, &w);

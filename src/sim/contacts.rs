@@ -8,7 +8,7 @@
 //! the bodies).
 
 use super::world::{ColliderTag, SimWorld};
-use crate::model::{HandModel, LinkId};
+use crate::model::{FingerId, HandModel, LinkId};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -58,38 +58,6 @@ fn penetration(w: &SimWorld, pair: &ContactPair) -> f32 {
     )
 }
 
-/// Merges points closer than [`MERGE_RADIUS_M`]: force summed, point and normal
-/// force-weighted (equal weights when no force), depth the largest.
-fn merge_close(points: Vec<HandContact>) -> Vec<HandContact> {
-    let mut out: Vec<(HandContact, f32)> = Vec::new();
-    for p in points {
-        let v = crate::math::vec3(p.point);
-        let hit = out
-            .iter_mut()
-            .find(|(q, _)| (crate::math::vec3(q.point) - v).length() < MERGE_RADIUS_M);
-        match hit {
-            Some((q, wsum)) => {
-                let wp = p.force_n.max(1e-9);
-                let t = wp / (*wsum + wp);
-                let qp = crate::math::vec3(q.point).lerp(v, t);
-                let qn = crate::math::vec3(q.normal)
-                    .lerp(crate::math::vec3(p.normal), t)
-                    .normalize_or_zero();
-                q.point = crate::math::arr(qp);
-                q.normal = crate::math::arr(qn);
-                q.force_n += p.force_n;
-                q.depth_m = q.depth_m.max(p.depth_m);
-                *wsum += wp;
-            }
-            None => {
-                let wp = p.force_n.max(1e-9);
-                out.push((p, wp));
-            }
-        }
-    }
-    out.into_iter().map(|(p, _)| p).collect()
-}
-
 fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
     w.pw.colliders
         .get(h)
@@ -130,7 +98,7 @@ fn hand_side(
 
 /// All current hand–object contacts with their forces.
 pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
-    contacts_where(hand, w, |t| t == ColliderTag::Object)
+    named_contacts(hand, w, |t| t == ColliderTag::Object)
 }
 
 /// Manifold points of hand–object pairs at most `within_m` apart (touching or nearly), as
@@ -167,101 +135,247 @@ pub fn hand_object_points_within(
 
 /// All current hand–fixture contacts (table, stands) with their forces.
 pub fn hand_fixture_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
-    contacts_where(hand, w, |t| matches!(t, ColliderTag::Fixture(_)))
+    named_contacts(hand, w, |t| matches!(t, ColliderTag::Fixture(_)))
 }
 
 /// Everything the hand touches (object and fixtures): what its tactile sensors feel, without
 /// knowing what the touched thing is.
 pub fn hand_contacts_any(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
-    contacts_where(hand, w, |t| {
-        matches!(t, ColliderTag::Object | ColliderTag::Fixture(_))
-    })
+    named_contacts(hand, w, touched_by_hand)
 }
 
-fn contacts_where(
+fn touched_by_hand(t: ColliderTag) -> bool {
+    matches!(t, ColliderTag::Object | ColliderTag::Fixture(_))
+}
+
+/// One touching point of a hand link as the per-step read-out keeps it: ids instead of names
+/// and no penetration depth, so reading the contacts every step allocates nothing once the
+/// [`Readout`] buffers have grown. [`HandContact`] is the same point with names and depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Touching {
+    /// Hand link that touched.
+    pub link: LinkId,
+    /// Its real finger, if the hand assigns it one.
+    pub finger: Option<FingerId>,
+    /// What was touched (object or a fixture; ground truth, never given to the controller).
+    pub body: ColliderTag,
+    /// Contact point on the hand surface, world, m.
+    pub point: [f32; 3],
+    /// Unit contact normal pointing from the hand into the touched body, world.
+    pub normal: [f32; 3],
+    /// Normal force, N (solver impulse / dt).
+    pub force_n: f32,
+    /// Pad (index into `HandModel::pads`) and cell, when the link is a pad.
+    pub pad: Option<(usize, usize)>,
+}
+
+/// Reused buffers of the contact read-out ([`Readout::touching`]).
+#[derive(Clone, Debug, Default)]
+pub struct Readout {
+    raw: Vec<(Touching, f32)>,
+    keys: Vec<(LinkId, ColliderTag)>,
+    merged: Vec<Touching>,
+    depth: Vec<f32>,
+    weight: Vec<f32>,
+}
+
+impl Readout {
+    /// Everything the hand touches now (object and fixtures), merged as [`hand_contacts_any`]
+    /// merges it, in the same order, without names or depths.
+    pub fn touching(&mut self, hand: &HandModel, w: &SimWorld) -> &[Touching] {
+        self.read(hand, w, touched_by_hand, false);
+        &self.merged
+    }
+
+    /// What the last [`Readout::touching`] read (empty before the first).
+    pub fn last(&self) -> &[Touching] {
+        &self.merged
+    }
+
+    /// Reads the touching points of hand pairs whose other collider passes `other_ok`, then
+    /// merges per (link, touched body) in order of first appearance: points closer than
+    /// [`MERGE_RADIUS_M`] become one, force summed, point and normal force-weighted (equal
+    /// weights when no force), depth the largest. `with_depth`: compute each pair's
+    /// geometric penetration (`depth`), else leave it NaN.
+    fn read(
+        &mut self,
+        hand: &HandModel,
+        w: &SimWorld,
+        other_ok: impl Fn(ColliderTag) -> bool,
+        with_depth: bool,
+    ) {
+        let dt = w.pw.integration_parameters.dt;
+        self.raw.clear();
+        for pair in w.pw.narrow_phase.contact_pairs() {
+            let Some(HandSide {
+                link,
+                other,
+                hand_is_1,
+                cpose,
+            }) = hand_side(w, pair, &other_ok)
+            else {
+                continue;
+            };
+            let pad = hand.pads.iter().position(|p| p.link == link);
+            let finger = hand.finger_of(link);
+            let mut depth: Option<f32> = None;
+            for m in pair.solver_manifolds() {
+                let n = if hand_is_1 {
+                    m.data.normal
+                } else {
+                    -m.data.normal
+                };
+                for p in &m.points {
+                    if !(p.dist <= 0.0 || p.data.impulse > 0.0) {
+                        continue;
+                    }
+                    let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
+                    let wp = cpose.transform_point(local);
+                    let pad_cell = pad.and_then(|pi| {
+                        let lp = w.link_pose(hand.pads[pi].link).inverse_transform_point(wp);
+                        hand.pads[pi].cell_at(lp).map(|c| (pi, c))
+                    });
+                    let d = if with_depth {
+                        *depth.get_or_insert_with(|| penetration(w, pair))
+                    } else {
+                        f32::NAN
+                    };
+                    self.raw.push((
+                        Touching {
+                            link,
+                            finger,
+                            body: other,
+                            point: [wp.x, wp.y, wp.z],
+                            normal: [n.x, n.y, n.z],
+                            force_n: p.data.impulse / dt,
+                            pad: pad_cell,
+                        },
+                        d,
+                    ));
+                }
+            }
+        }
+        self.keys.clear();
+        for (c, _) in &self.raw {
+            let k = (c.link, c.body);
+            if !self.keys.contains(&k) {
+                self.keys.push(k);
+            }
+        }
+        self.merged.clear();
+        self.depth.clear();
+        self.weight.clear();
+        for &(link, body) in &self.keys {
+            let start = self.merged.len();
+            for (p, pd) in self
+                .raw
+                .iter()
+                .filter(|(c, _)| c.link == link && c.body == body)
+            {
+                let v = crate::math::vec3(p.point);
+                let wp = p.force_n.max(1e-9);
+                let hit = (start..self.merged.len()).find(|&i| {
+                    (crate::math::vec3(self.merged[i].point) - v).length() < MERGE_RADIUS_M
+                });
+                match hit {
+                    Some(i) => {
+                        let (q, wsum) = (&mut self.merged[i], &mut self.weight[i]);
+                        let t = wp / (*wsum + wp);
+                        let qp = crate::math::vec3(q.point).lerp(v, t);
+                        let qn = crate::math::vec3(q.normal)
+                            .lerp(crate::math::vec3(p.normal), t)
+                            .normalize_or_zero();
+                        q.point = crate::math::arr(qp);
+                        q.normal = crate::math::arr(qn);
+                        q.force_n += p.force_n;
+                        self.depth[i] = self.depth[i].max(*pd);
+                        *wsum += wp;
+                    }
+                    None => {
+                        self.merged.push(*p);
+                        self.depth.push(*pd);
+                        self.weight.push(wp);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The read-out with names and depths: the records' form of a contact.
+fn named_contacts(
     hand: &HandModel,
     w: &SimWorld,
     other_ok: impl Fn(ColliderTag) -> bool,
 ) -> Vec<HandContact> {
-    let dt = w.pw.integration_parameters.dt;
-    let mut out = Vec::new();
-    for pair in w.pw.narrow_phase.contact_pairs() {
-        let Some(HandSide {
-            link,
-            other,
-            hand_is_1,
-            cpose,
-        }) = hand_side(w, pair, &other_ok)
-        else {
-            continue;
-        };
-        let pad = hand.pads.iter().position(|p| p.link == link);
-        let mut points = Vec::new();
-        let mut depth: Option<f32> = None;
-        for m in pair.solver_manifolds() {
-            let n = if hand_is_1 {
-                m.data.normal
-            } else {
-                -m.data.normal
-            };
-            for p in &m.points {
-                if !(p.dist <= 0.0 || p.data.impulse > 0.0) {
-                    continue;
-                }
-                let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
-                let wp = cpose.transform_point(local);
-                let pad_cell = pad.and_then(|pi| {
-                    let pad = &hand.pads[pi];
-                    let lp = w.link_pose(pad.link).inverse_transform_point(wp);
-                    pad.cell_at(lp).map(|c| (pad.name.clone(), c))
-                });
-                let finger = hand
-                    .finger_of(link)
-                    .map(|f| hand.fingers[f.0].name.clone())
-                    .unwrap_or_else(|| "unassigned".into());
-                let d = *depth.get_or_insert_with(|| penetration(w, pair));
-                points.push(HandContact {
-                    link: hand.tree.link_ref(link).name.clone(),
-                    finger,
-                    point: [wp.x, wp.y, wp.z],
-                    normal: [n.x, n.y, n.z],
-                    force_n: p.data.impulse / dt,
-                    depth_m: d,
-                    pad: pad_cell,
-                    body: body_name(other),
-                });
-            }
-        }
-        out.extend(points);
-    }
-    // Merge per (link, touched body), keeping the order of first appearance.
-    let mut keys: Vec<(String, String)> = Vec::new();
-    for c in &out {
-        let k = (c.link.clone(), c.body.clone());
-        if !keys.contains(&k) {
-            keys.push(k);
-        }
-    }
-    keys.into_iter()
-        .flat_map(|(l, b)| {
-            merge_close(
-                out.iter()
-                    .filter(|c| c.link == l && c.body == b)
-                    .cloned()
-                    .collect(),
-            )
+    let mut r = Readout::default();
+    r.read(hand, w, other_ok, true);
+    r.merged
+        .iter()
+        .zip(&r.depth)
+        .map(|(c, &d)| HandContact {
+            link: hand.tree.link_ref(c.link).name.clone(),
+            finger: c
+                .finger
+                .map(|f| hand.fingers[f.0].name.clone())
+                .unwrap_or_else(|| "unassigned".into()),
+            point: c.point,
+            normal: c.normal,
+            force_n: c.force_n,
+            depth_m: d,
+            pad: c.pad.map(|(pi, cell)| (hand.pads[pi].name.clone(), cell)),
+            body: body_name(c.body),
         })
         .collect()
 }
 
-/// Per-cell normal force of one pad, N, from the contacts.
-pub fn pad_reading(hand: &HandModel, pad: usize, contacts: &[HandContact]) -> Vec<f32> {
-    let p = &hand.pads[pad];
-    let mut cells = vec![0.0; p.cells.len()];
-    for c in contacts {
-        if let Some((name, cell)) = &c.pad {
-            if *name == p.name {
-                cells[*cell] += c.force_n;
+/// Raises per-body peaks of the geometric penetration depth of every hand pair touching the
+/// object or a fixture, without computing a depth that cannot raise its peak. `visit(body,
+/// bound, depth)` is called per pair: `depth()` computes the pair's exact depth, `bound` is an
+/// upper bound of it (its overlap along the manifold normals, where the exact search starts and
+/// which it only lowers; +∞ when there is none), so a peak at or above `bound` stays as it is
+/// and peaks come out bit for bit as with every depth computed.
+pub fn penetration_peaks(w: &SimWorld, mut visit: impl FnMut(ColliderTag, f32, &dyn Fn() -> f32)) {
+    for pair in w.pw.narrow_phase.contact_pairs() {
+        let Some(HandSide { other, .. }) = hand_side(w, pair, touched_by_hand) else {
+            continue;
+        };
+        let touching = pair.solver_manifolds().iter().any(|m| {
+            m.points
+                .iter()
+                .any(|p| p.dist <= 0.0 || p.data.impulse > 0.0)
+        });
+        if !touching {
+            continue;
+        }
+        let bound = super::world::collider_penetration_bound(
+            &w.pw.colliders[pair.collider1],
+            &w.pw.colliders[pair.collider2],
+            pair.solver_manifolds().iter().map(|m| m.data.normal),
+        );
+        visit(other, bound, &|| penetration(w, pair));
+    }
+}
+
+/// The name a record gives a touched body: `object` or `fixture<i>`, written into `buf`.
+pub fn body_name_into(t: ColliderTag, buf: &mut String) {
+    use std::fmt::Write;
+    buf.clear();
+    match t {
+        ColliderTag::Fixture(i) => {
+            let _ = write!(buf, "fixture{i}");
+        }
+        _ => buf.push_str("object"),
+    }
+}
+
+/// Per-cell normal force of one pad, N, from the step's touching points.
+pub fn pad_cells(hand: &HandModel, pad: usize, touching: &[Touching]) -> Vec<f32> {
+    let mut cells = vec![0.0; hand.pads[pad].cells.len()];
+    for c in touching {
+        if let Some((pi, cell)) = c.pad {
+            if pi == pad {
+                cells[cell] += c.force_n;
             }
         }
     }

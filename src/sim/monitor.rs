@@ -3,7 +3,8 @@
 //! the hand closed. Read from the same Rapier contacts as everything else; never given to the
 //! controller.
 
-use super::contacts::{hand_self_pairs, HandContact};
+use super::contacts::{body_name_into, hand_self_pairs, penetration_peaks, Touching};
+use super::world::ColliderTag;
 use super::world::SimWorld;
 use crate::model::HandModel;
 use serde::{Deserialize, Serialize};
@@ -53,45 +54,62 @@ pub struct Monitor {
     pub record: PhysicsRecord,
     close_start: Option<crate::math::Vec3>,
     close_done: bool,
+    /// Scratch: a record key being looked up, and the step's force per touched body.
+    name: String,
+    force: Vec<(ColliderTag, f32)>,
+}
+
+/// The entry of `key` in a peak map, inserted at 0 when missing (allocates only then).
+fn peak<'m>(map: &'m mut BTreeMap<String, f32>, key: &str) -> &'m mut f32 {
+    if !map.contains_key(key) {
+        map.insert(key.to_string(), 0.0);
+    }
+    map.get_mut(key).expect("inserted")
 }
 
 impl Monitor {
     /// Observes the world after a step; `contacts` are the step's hand contacts with anything
-    /// (`contacts::hand_contacts_any`, read once per step by the caller).
-    pub fn observe(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) {
+    /// (`contacts::Readout::touching`, read once per step by the caller).
+    pub fn observe(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[Touching]) {
         let (f, t) = w.wrist_wrench();
         let r = &mut self.record;
         for c in hand_self_pairs(w) {
             let name = |l| hand.tree.link_ref(l).name.as_str();
-            let key = format!("{}|{}", name(c.links.0), name(c.links.1));
-            let p = r.self_contacts.entry(key).or_insert(0.0);
+            self.name.clear();
+            self.name.push_str(name(c.links.0));
+            self.name.push('|');
+            self.name.push_str(name(c.links.1));
+            let p = peak(&mut r.self_contacts, &self.name);
             *p = p.max(c.force_n);
-            let d = r.max_penetration_m.entry("hand".into()).or_insert(0.0);
+            let d = peak(&mut r.max_penetration_m, "hand");
             *d = d.max(c.depth_m);
         }
         r.peak_wrist_force_n = r.peak_wrist_force_n.max(f.length());
         r.peak_wrist_torque_nm = r.peak_wrist_torque_nm.max(t.length());
-        if !self.close_done && contacts.iter().any(|c| c.body == "object") {
-            self.record.object_touched_before_close_end = true;
+        if !self.close_done && contacts.iter().any(|c| c.body == ColliderTag::Object) {
+            r.object_touched_before_close_end = true;
         }
-        let mut force: BTreeMap<&str, f32> = BTreeMap::new();
+        self.force.clear();
         for c in contacts {
-            *force.entry(c.body.as_str()).or_insert(0.0) += c.force_n;
-            let d = self
-                .record
-                .max_penetration_m
-                .entry(c.body.clone())
-                .or_insert(0.0);
-            *d = d.max(c.depth_m);
+            match self.force.iter_mut().find(|(b, _)| *b == c.body) {
+                Some((_, f)) => *f += c.force_n,
+                None => self.force.push((c.body, c.force_n)),
+            }
         }
-        for (b, f) in force {
-            let p = self
-                .record
-                .peak_contact_force_n
-                .entry(b.to_string())
-                .or_insert(0.0);
+        for &(b, f) in &self.force {
+            body_name_into(b, &mut self.name);
+            peak(&mut r.max_penetration_m, &self.name);
+            let p = peak(&mut r.peak_contact_force_n, &self.name);
             *p = p.max(f);
         }
+        let name = &mut self.name;
+        penetration_peaks(w, |b, bound, depth| {
+            body_name_into(b, name);
+            let d = peak(&mut r.max_penetration_m, name);
+            if bound.is_nan() || bound > *d {
+                *d = d.max(depth());
+            }
+        });
     }
 
     /// Marks the start of closing.
@@ -100,7 +118,7 @@ impl Monitor {
     }
 
     /// Observes a step while closing (object speed), then [`Monitor::observe`].
-    pub fn observe_closing(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[HandContact]) {
+    pub fn observe_closing(&mut self, hand: &HandModel, w: &SimWorld, contacts: &[Touching]) {
         let v = w.pw.bodies[w.object].linvel().length();
         let r = &mut self.record;
         r.object_peak_speed_close_m_s = r.object_peak_speed_close_m_s.max(v);

@@ -561,6 +561,45 @@ pub fn collider_penetration(a: &Collider, b: &Collider) -> f32 {
     collider_penetration_along(a, b, [])
 }
 
+/// How far two support-mapped shapes overlap along `n` (support of `a` along `n` minus that of
+/// `b` along `−n`; negative: apart along `n`); +∞ for a zero `n`.
+fn overlap_along(
+    sa: &dyn rapier3d::parry::shape::SupportMap,
+    pa: &Pose3,
+    sb: &dyn rapier3d::parry::shape::SupportMap,
+    pb: &Pose3,
+    n: Vec3,
+) -> f32 {
+    let n = n.normalize_or_zero();
+    if n == Vec3::ZERO {
+        return f32::INFINITY;
+    }
+    sa.support_point(pa, n).dot(n) - sb.support_point(pb, -n).dot(n)
+}
+
+/// An upper bound of [`collider_penetration_along`] with the same `normals`, without its contact
+/// query or search: the smallest overlap along those normals (the search's first candidates,
+/// which it only lowers), at least 0; +∞ when the shapes are not support maps or no normal
+/// is given.
+pub fn collider_penetration_bound(
+    a: &Collider,
+    b: &Collider,
+    normals: impl IntoIterator<Item = Vec3>,
+) -> f32 {
+    let (Some(sa), Some(sb)) = (a.shape().as_support_map(), b.shape().as_support_map()) else {
+        return f32::INFINITY;
+    };
+    let (pa, pb) = (a.position(), b.position());
+    let mut bound = f32::INFINITY;
+    for n in normals {
+        let h = overlap_along(sa, pa, sb, pb, n);
+        if h < bound {
+            bound = h;
+        }
+    }
+    bound.max(0.0)
+}
+
 /// Penetration depth of two colliders, m (> 0: overlapping), from their geometry at the current
 /// poses; `normals` are further candidate directions (a contact manifold's normals).
 ///
@@ -591,13 +630,7 @@ pub fn collider_penetration_along(
         return -c.dist;
     };
     let (pa, pb) = (a.position(), b.position());
-    let overlap = |n: Vec3| -> f32 {
-        let n = n.normalize_or_zero();
-        if n == Vec3::ZERO {
-            return f32::INFINITY;
-        }
-        sa.support_point(pa, n).dot(n) - sb.support_point(pb, -n).dot(n)
-    };
+    let overlap = |n: Vec3| overlap_along(sa, pa, sb, pb, n);
     let mut best = (overlap(c.normal1), c.normal1);
     let axes = [pa.rotation, pb.rotation]
         .into_iter()
