@@ -58,6 +58,19 @@ fn penetration(w: &SimWorld, pair: &ContactPair) -> f32 {
     )
 }
 
+/// A solver manifold point that touches: penetrating, or carrying an impulse.
+fn touches(p: &rapier3d::geometry::Contact) -> bool {
+    p.dist <= 0.0 || p.data.impulse > 0.0
+}
+
+/// Whether a pair has a touching point: checked before anything else, since most pairs the
+/// narrow phase carries (neighbouring links inside the speculative margin) have none.
+fn has_touching_point(pair: &ContactPair) -> bool {
+    pair.solver_manifolds()
+        .iter()
+        .any(|m| m.points.iter().any(touches))
+}
+
 fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
     w.pw.colliders
         .get(h)
@@ -207,6 +220,9 @@ impl Readout {
         let dt = w.pw.integration_parameters.dt;
         self.raw.clear();
         for pair in w.pw.narrow_phase.contact_pairs() {
+            if !has_touching_point(pair) {
+                continue;
+            }
             let Some(HandSide {
                 link,
                 other,
@@ -226,7 +242,7 @@ impl Readout {
                     -m.data.normal
                 };
                 for p in &m.points {
-                    if !(p.dist <= 0.0 || p.data.impulse > 0.0) {
+                    if !touches(p) {
                         continue;
                     }
                     let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
@@ -337,17 +353,12 @@ fn named_contacts(
 /// and peaks come out bit for bit as with every depth computed.
 pub fn penetration_peaks(w: &SimWorld, mut visit: impl FnMut(ColliderTag, f32, &dyn Fn() -> f32)) {
     for pair in w.pw.narrow_phase.contact_pairs() {
+        if !has_touching_point(pair) {
+            continue;
+        }
         let Some(HandSide { other, .. }) = hand_side(w, pair, touched_by_hand) else {
             continue;
         };
-        let touching = pair.solver_manifolds().iter().any(|m| {
-            m.points
-                .iter()
-                .any(|p| p.dist <= 0.0 || p.data.impulse > 0.0)
-        });
-        if !touching {
-            continue;
-        }
         let bound = super::world::collider_penetration_bound(
             &w.pw.colliders[pair.collider1],
             &w.pw.colliders[pair.collider2],
@@ -401,6 +412,9 @@ pub fn hand_self_pairs(w: &SimWorld) -> Vec<SelfContact> {
     let dt = w.pw.integration_parameters.dt;
     let mut out = Vec::new();
     for pair in w.pw.narrow_phase.contact_pairs() {
+        if !has_touching_point(pair) {
+            continue;
+        }
         if let (Some(ColliderTag::Hand(a)), Some(ColliderTag::Hand(b))) =
             (tag(w, pair.collider1), tag(w, pair.collider2))
         {
@@ -408,7 +422,7 @@ pub fn hand_self_pairs(w: &SimWorld) -> Vec<SelfContact> {
             let mut force_n = 0.0f32;
             for m in pair.solver_manifolds() {
                 for p in &m.points {
-                    if p.dist <= 0.0 || p.data.impulse > 0.0 {
+                    if touches(p) {
                         points += 1;
                         force_n = force_n.max(p.data.impulse / dt);
                     }
