@@ -702,7 +702,7 @@ fn the_per_step_readout_is_the_named_readout_and_its_depth_peaks_bit_for_bit() {
     // The controller and the monitor read contacts every step through `Readout` (ids, no
     // names, no depths, reused buffers) and raise penetration peaks only where a cheap bound
     // says a pair could; both must be exactly what the named read-out with every depth gives.
-    use graspmap::sim::contacts::{hand_contacts_any, penetration_peaks, Readout};
+    use graspmap::sim::contacts::{body_name_into, hand_contacts_any, penetration_peaks, Readout};
     use std::collections::BTreeMap;
     let human = load_hand("human");
     let sim = SimParams::default();
@@ -740,14 +740,8 @@ fn the_per_step_readout_is_the_named_readout_and_its_depth_peaks_bit_for_bit() {
             }
             points += named.len();
             penetration_peaks(w, |b, bound, depth| {
-                let name = if b == graspmap::sim::world::ColliderTag::Object {
-                    "object".to_string()
-                } else {
-                    match b {
-                        graspmap::sim::world::ColliderTag::Fixture(i) => format!("fixture{i}"),
-                        _ => unreachable!("hand pairs are with the object or fixtures"),
-                    }
-                };
+                let mut name = String::new();
+                body_name_into(b, &mut name);
                 let d = depth();
                 assert!(d <= bound, "{scene}: depth {d} above its bound {bound}");
                 let p = bounded.entry(name).or_insert(0.0);

@@ -43,10 +43,9 @@ fn object_body() -> String {
 pub const MERGE_RADIUS_M: f32 = 5e-4;
 
 fn body_name(t: ColliderTag) -> String {
-    match t {
-        ColliderTag::Fixture(i) => format!("fixture{i}"),
-        _ => "object".into(),
-    }
+    let mut s = String::new();
+    body_name_into(t, &mut s);
+    s
 }
 
 /// Geometric penetration depth of a pair, its manifolds' normals as candidate directions.
