@@ -143,10 +143,7 @@ impl Senses {
             return Some(Felt {
                 sensor: Sensor::Pad,
                 link: hand.tree.link_ref(c.link).name.clone(),
-                finger: c
-                    .finger
-                    .map(|f| hand.fingers[f.0].name.clone())
-                    .unwrap_or_else(|| "unassigned".into()),
+                finger: c.finger_name(hand).to_string(),
                 point: crate::math::vec3(c.point),
                 reading: c.force_n,
                 palm: on_palm(c),

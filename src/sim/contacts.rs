@@ -181,6 +181,14 @@ pub struct Touching {
     pub pad: Option<(usize, usize)>,
 }
 
+impl Touching {
+    /// The name of its real finger, `unassigned` for a link outside every finger.
+    pub fn finger_name<'h>(&self, hand: &'h HandModel) -> &'h str {
+        self.finger
+            .map_or("unassigned", |f| hand.fingers[f.0].name.as_str())
+    }
+}
+
 /// Reused buffers of the contact read-out ([`Readout::touching`]).
 #[derive(Clone, Debug, Default)]
 pub struct Readout {
@@ -330,10 +338,7 @@ fn named_contacts(
         .zip(&r.depth)
         .map(|(c, &d)| HandContact {
             link: hand.tree.link_ref(c.link).name.clone(),
-            finger: c
-                .finger
-                .map(|f| hand.fingers[f.0].name.clone())
-                .unwrap_or_else(|| "unassigned".into()),
+            finger: c.finger_name(hand).to_string(),
             point: c.point,
             normal: c.normal,
             force_n: c.force_n,
