@@ -98,10 +98,10 @@ impl Monitor {
         }
         for &(b, f) in &self.force {
             body_name_into(b, &mut self.name);
-            peak(&mut r.max_penetration_m, &self.name);
             let p = peak(&mut r.peak_contact_force_n, &self.name);
             *p = p.max(f);
         }
+        // Visits the pairs the contacts came from, so every touched body gets its entry.
         let name = &mut self.name;
         penetration_peaks(w, |b, bound, depth| {
             body_name_into(b, name);
