@@ -149,9 +149,11 @@ fn every_preshape_closes_in_free_space_with_exact_couplings() {
 
 #[test]
 fn fingers_of_different_chains_collide_instead_of_passing_through() {
-    // Barrett precision in free space: f3 closes against f1/f2 (opposed at 0 deg spread).
-    let hand = load_hand("barrett");
-    let pre = hand.preshape("precision").unwrap();
+    // Karlsruhe power in free space: the thumb closes over the index and middle fingers.
+    // (The Barrett precision pinch used here before ends with F3 1 mm from F1/F2: its
+    // "contact" was a false cylinder manifold, docs/convergence.md.)
+    let hand = load_hand("karlsruhe");
+    let pre = hand.preshape("power").unwrap();
     let params = SimParams::default();
     let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
     let table = vec![(object("table"), far)];
@@ -176,14 +178,15 @@ fn fingers_of_different_chains_collide_instead_of_passing_through() {
             deepest = deepest.max(c.depth_m);
         }
     });
+    let finger = |l: &str| l.split('_').next().unwrap().to_string();
     assert!(
         pairs
             .iter()
-            .any(|(a, b)| a.starts_with("f3") != b.starts_with("f3")),
-        "f3 must meet f1 or f2: {pairs:?}"
+            .any(|(a, b)| (finger(a) == "thumb") != (finger(b) == "thumb")),
+        "the thumb must meet a finger: {pairs:?}"
     );
     assert!(
-        pairs.iter().all(|(a, b)| a[..2] != b[..2]),
+        pairs.iter().all(|(a, b)| finger(a) != finger(b)),
         "links of one finger never collide: {pairs:?}"
     );
     assert!(
@@ -772,4 +775,81 @@ fn the_per_step_readout_is_the_named_readout_and_its_depth_peaks_bit_for_bit() {
         }
         assert!(exact["object"] > 0.0, "{scene}: some depth was measured");
     }
+}
+
+/// parry 0.31's manifold of two cylinders (the side of each approximated by one segment)
+/// claims points deeper than the shapes are: the Karlsruhe ring and little fingers, which
+/// flex in parallel planes ≥ 4 mm apart and can never touch, get manifold points millimetres
+/// nearer than their true gap, and in a trial pushed each other with 65 N. The world's contact
+/// hook gives the solver contacts of every such pair at least the shapes' exact (GJK) gap.
+#[test]
+fn cylinder_pairs_apart_never_get_solver_contacts_nearer_than_their_gap() {
+    let hand = load_hand("karlsruhe");
+    // Keep every hand–hand solver contact (no margin), so the solver sees what parry says.
+    let d = SimParams::default();
+    let params = SimParams {
+        self_contact_margin_m: d.prediction_distance_m,
+        ..d
+    };
+    let jid = |n: &str| {
+        graspmap::model::JointId(hand.tree.joints.iter().position(|j| j.name == n).unwrap())
+    };
+    let (mut false_points, mut checked) = (0, 0);
+    for (ring, pinky) in [(0.6f32, 0.2f32), (0.4, 0.6), (0.2, 0.4), (0.98, 0.4)] {
+        let pre = graspmap::model::hand::Preshape {
+            name: "test".into(),
+            description: String::new(),
+            open: vec![(jid("ring"), ring), (jid("pinky"), pinky)],
+            close: vec![],
+        };
+        let mut w = in_free_space(
+            &hand,
+            &pre,
+            Pose::from_translation(Vec3::new(0.0, 0.0, 0.8)),
+            &params,
+        );
+        for _ in 0..5 {
+            w.step();
+        }
+        for p in w.pw.narrow_phase.contact_pairs() {
+            let (c1, c2) = (&w.pw.colliders[p.collider1], &w.pw.colliders[p.collider2]);
+            if c1.shape().as_cylinder().is_none() || c2.shape().as_cylinder().is_none() {
+                continue;
+            }
+            let gap = rapier3d::parry::query::distance(
+                c1.position(),
+                c1.shape(),
+                c2.position(),
+                c2.shape(),
+            )
+            .unwrap()
+            .distance;
+            if gap <= 0.0 {
+                continue;
+            }
+            for m in p.manifolds() {
+                false_points += m.points.iter().filter(|q| q.dist < gap - 1e-3).count();
+                for c in m.data.solver_contacts.iter() {
+                    checked += 1;
+                    // The gap is measured after the step, the contact before it: 0.5 mm of
+                    // slack for a step's motion, half the smallest false depth counted.
+                    assert!(
+                        c.dist >= gap - 5e-4,
+                        "ring {ring} pinky {pinky}: a solver contact {:.2} mm apart, the shapes {:.2} mm",
+                        c.dist * 1e3,
+                        gap * 1e3
+                    );
+                }
+            }
+        }
+        assert!(
+            hand_self_pairs(&w).is_empty(),
+            "ring {ring} pinky {pinky}: the open fingers touch nothing"
+        );
+    }
+    assert!(
+        false_points > 0,
+        "parry's cylinder manifolds no longer claim false depths: the hook may go"
+    );
+    assert!(checked > 20, "only {checked} solver contacts checked");
 }

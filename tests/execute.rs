@@ -77,6 +77,21 @@ fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
             "{what}: the object moved {:.1} mm while the hand closed",
             t.physics.object_displacement_close_m * 1e3
         );
+        // The Karlsruhe index, middle, ring and little fingers flex about parallel axes in
+        // planes 3.5–6 mm apart (surface to surface): they can never touch each other, so a
+        // force between them is a false contact (parry's cylinder manifolds, tests/closing.rs).
+        if hand_name == "karlsruhe" {
+            let parallel = ["index_", "middle_", "ring_", "pinky_"];
+            for pair in t.physics.self_contacts.keys() {
+                let (a, b) = pair.split_once('|').unwrap();
+                let of = |l: &str| parallel.iter().position(|p| l.starts_with(p));
+                assert!(
+                    of(a).is_none() || of(b).is_none() || of(a) == of(b),
+                    "{what}: {pair} touched ({} N), which the kinematics rule out",
+                    t.physics.self_contacts[pair]
+                );
+            }
+        }
         // Every perfect-data trial holds the 10 cm lift (issue «Physically faithful grasps»).
         let held = t.hold.as_ref().is_some_and(|h| h.held);
         assert!(held, "{what}: dropped in the hold test: {:?}", t.hold);

@@ -57,17 +57,69 @@ fn penetration(w: &SimWorld, pair: &ContactPair) -> f32 {
     )
 }
 
-/// A solver manifold point that touches: penetrating, or carrying an impulse.
-fn touches(p: &rapier3d::geometry::Contact) -> bool {
-    p.dist <= 0.0 || p.data.impulse > 0.0
+/// Which of a pair's solver manifold points touch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum TouchingRule {
+    /// None: the pair has no touching point.
+    None,
+    /// Penetrating points, or points carrying an impulse.
+    Any,
+    /// Only points carrying an impulse: the pair's shapes are apart
+    /// ([`super::world::cylinder_pair_gap`]), so a point's claimed penetration is false.
+    Pushing,
 }
 
-/// Whether a pair has a touching point: checked before anything else, since most pairs the
-/// narrow phase carries (neighbouring links inside the speculative margin) have none.
+impl TouchingRule {
+    fn touches(self, p: &rapier3d::geometry::Contact) -> bool {
+        match self {
+            TouchingRule::None => false,
+            TouchingRule::Any => p.dist <= 0.0 || p.data.impulse > 0.0,
+            TouchingRule::Pushing => p.data.impulse > 0.0,
+        }
+    }
+}
+
+/// How a pair's points touch (after [`has_touching_point`]). The shapes' exact distance is
+/// computed only for a pair with a point that claims a penetration without pushing, the case
+/// a false cylinder manifold produces.
+fn touching_rule(w: &SimWorld, pair: &ContactPair) -> TouchingRule {
+    let (mut pushing, mut still) = (false, false);
+    for m in pair.solver_manifolds() {
+        for p in &m.points {
+            pushing |= p.data.impulse > 0.0;
+            still |= p.dist <= 0.0 && p.data.impulse <= 0.0;
+        }
+    }
+    match (pushing, still) {
+        (false, false) => TouchingRule::None,
+        (_, true) if apart(w, pair) => {
+            if pushing {
+                TouchingRule::Pushing
+            } else {
+                TouchingRule::None
+            }
+        }
+        _ => TouchingRule::Any,
+    }
+}
+
+/// Whether a pair has a point that penetrates or pushes: the cheap test every pair passes
+/// first (most pairs the narrow phase carries, neighbouring links inside the speculative
+/// margin, have none), before its colliders are looked up.
 fn has_touching_point(pair: &ContactPair) -> bool {
-    pair.solver_manifolds()
-        .iter()
-        .any(|m| m.points.iter().any(touches))
+    pair.solver_manifolds().iter().any(|m| {
+        m.points
+            .iter()
+            .any(|p| p.dist <= 0.0 || p.data.impulse > 0.0)
+    })
+}
+
+fn apart(w: &SimWorld, pair: &ContactPair) -> bool {
+    super::world::cylinder_pair_gap(
+        &w.pw.colliders[pair.collider1],
+        &w.pw.colliders[pair.collider2],
+    )
+    .is_some()
 }
 
 fn tag(w: &SimWorld, h: ColliderHandle) -> Option<ColliderTag> {
@@ -239,6 +291,7 @@ impl Readout {
             else {
                 continue;
             };
+            let rule = touching_rule(w, pair);
             let pad = hand.pads.iter().position(|p| p.link == link);
             let finger = hand.finger_of(link);
             let mut depth: Option<f32> = None;
@@ -249,7 +302,7 @@ impl Readout {
                     -m.data.normal
                 };
                 for p in &m.points {
-                    if !touches(p) {
+                    if !rule.touches(p) {
                         continue;
                     }
                     let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
@@ -363,6 +416,9 @@ pub fn penetration_peaks(w: &SimWorld, mut visit: impl FnMut(ColliderTag, f32, &
         let Some(HandSide { other, .. }) = hand_side(w, pair, touched_by_hand) else {
             continue;
         };
+        if touching_rule(w, pair) == TouchingRule::None {
+            continue;
+        }
         let bound = super::world::collider_penetration_bound(
             &w.pw.colliders[pair.collider1],
             &w.pw.colliders[pair.collider2],
@@ -422,11 +478,12 @@ pub fn hand_self_pairs(w: &SimWorld) -> Vec<SelfContact> {
         if let (Some(ColliderTag::Hand(a)), Some(ColliderTag::Hand(b))) =
             (tag(w, pair.collider1), tag(w, pair.collider2))
         {
+            let rule = touching_rule(w, pair);
             let mut points = 0;
             let mut force_n = 0.0f32;
             for m in pair.solver_manifolds() {
                 for p in &m.points {
-                    if touches(p) {
+                    if rule.touches(p) {
                         points += 1;
                         force_n = force_n.max(p.data.impulse / dt);
                     }

@@ -95,12 +95,23 @@ pub struct SimWorld {
     hooks: SelfContactMargin,
 }
 
-/// The contact hook of [`SimParams::self_contact_margin_m`]: solver contacts between two hand
-/// links farther apart than the margin are removed, unless the links' relative velocity would
-/// close the gap within a step or the point pushed in the last step. Such a speculative
-/// contact gets no impulse, so the physics is the same up to the order in which the solver
-/// visits the remaining constraints (its colouring changes, so results are not bit-identical
-/// to not dropping them); the solver just does not carry (and factor) it.
+/// The contact hook of every hand collider's pairs. Two jobs:
+///
+/// 1. **Cylinder pairs get their exact gap.** parry 0.31's manifold of a cylinder against a
+///    cylinder or a box (`contact_manifold_pfm_pfm`, the cylinder's side approximated by one
+///    segment) reports points up to 16 mm deeper than the two shapes really are: measured
+///    2026-12-17, a Karlsruhe ring and little finger, which flex in parallel planes 4 mm apart
+///    and can never touch, pushed each other with 65 N, Barrett fingers with 29 N, and finger
+///    links felt a lid or a can 1–13 mm away with up to 16 N. When such a pair is apart (GJK
+///    distance > 0) no solver contact may claim less than that distance
+///    ([`cylinder_pair_gap`]); the sensor read-out applies the same rule
+///    (`contacts::touching_rule`).
+/// 2. [`SimParams::self_contact_margin_m`]: solver contacts between two hand links farther
+///    apart than the margin are removed, unless the links' relative velocity would close the
+///    gap within a step or the point pushed in the last step. Such a speculative contact gets
+///    no impulse, so the physics is the same up to the order in which the solver visits the
+///    remaining constraints (its colouring changes, so results are not bit-identical to not
+///    dropping them); the solver just does not carry (and factor) it.
 struct SelfContactMargin {
     margin: f32,
     dt: f32,
@@ -108,37 +119,103 @@ struct SelfContactMargin {
 
 impl PhysicsHooks for SelfContactMargin {
     fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
-        let hand = |h: ColliderHandle| {
-            matches!(
-                ctx.colliders
-                    .get(h)
-                    .and_then(|c| ColliderTag::decode(c.user_data)),
-                Some(ColliderTag::Hand(_))
-            )
-        };
-        if !(hand(ctx.collider1) && hand(ctx.collider2)) {
+        let colliders = ctx.colliders;
+        let (Some(c1), Some(c2)) = (colliders.get(ctx.collider1), colliders.get(ctx.collider2))
+        else {
             return;
-        }
+        };
+        let hand =
+            |c: &Collider| matches!(ColliderTag::decode(c.user_data), Some(ColliderTag::Hand(_)));
+        let hand_hand = hand(c1) && hand(c2);
         let margin = self.margin;
         let (b1, b2) = (ctx.rigid_body1, ctx.rigid_body2);
         let bodies = ctx.bodies;
         let dt = self.dt;
-        if let Some(m) = ctx.rigid_mut() {
-            let n = *m.normal;
-            let points = &m.manifold.points;
-            let vel = |b: Option<RigidBodyHandle>, p: Vec3| {
-                b.and_then(|h| bodies.get(h))
-                    .map(|rb| rb.velocity_at_point(p))
-                    .unwrap_or_default()
-            };
-            m.solver_contacts.retain(|c| {
-                // Anchors are world points inside the hook.
-                let closing = (vel(b2, c.anchor2) - vel(b1, c.anchor1)).dot(n) * dt;
-                let id = (c.contact_id[0] & !rapier3d::geometry::NEW_CONTACT_BIT) as usize;
-                let pushed = points.get(id).is_some_and(|p| p.data.impulse != 0.0);
-                c.dist < margin || c.dist + closing < margin || pushed
-            });
+        let Some(m) = ctx.rigid_mut() else {
+            return;
+        };
+        let n = *m.normal;
+        let points = &m.manifold.points;
+        let vel = |b: Option<RigidBodyHandle>, p: Vec3| {
+            b.and_then(|h| bodies.get(h))
+                .map(|rb| rb.velocity_at_point(p))
+                .unwrap_or_default()
+        };
+        let within_margin = |c: &SolverContact| {
+            // Anchors are world points inside the hook.
+            let closing = (vel(b2, c.anchor2) - vel(b1, c.anchor1)).dot(n) * dt;
+            let id = (c.contact_id[0] & !rapier3d::geometry::NEW_CONTACT_BIT) as usize;
+            let pushed = points.get(id).is_some_and(|p| p.data.impulse != 0.0);
+            c.dist < margin || c.dist + closing < margin || pushed
+        };
+        if hand_hand {
+            m.solver_contacts.retain(within_margin);
         }
+        // The exact gap only for what the solver will still see (the margin drops most
+        // hand–hand contacts first); a contact moved out of the margin by it goes too.
+        if m.solver_contacts.is_empty() {
+            return;
+        }
+        if let Some(gap) = cylinder_pair_gap(c1, c2) {
+            for c in m.solver_contacts.iter_mut() {
+                if c.dist < gap - CYLINDER_GAP_TOLERANCE_M {
+                    c.dist = gap;
+                }
+            }
+            if hand_hand {
+                m.solver_contacts.retain(within_margin);
+            }
+        }
+    }
+}
+
+/// How far apart GJK may find two shapes whose manifold says they touch before the manifold
+/// is taken to be false: touching shapes come out up to 14 µm apart (measured), the false
+/// depths are 1–16 mm.
+pub const CYLINDER_GAP_TOLERANCE_M: f32 = 1e-4;
+
+/// The exact distance between two colliders more than [`CYLINDER_GAP_TOLERANCE_M`] apart when
+/// one of them is a cylinder and the other is not a ball (the pairs whose parry manifolds can
+/// claim a false depth, see [`SelfContactMargin`]); `None` when they are nearer, or for any
+/// other pair.
+pub(crate) fn cylinder_pair_gap(c1: &Collider, c2: &Collider) -> Option<f32> {
+    let (s1, s2) = (c1.shape(), c2.shape());
+    let cyl = s1.as_cylinder().is_some() || s2.as_cylinder().is_some();
+    if !cyl || s1.as_ball().is_some() || s2.as_ball().is_some() {
+        return None;
+    }
+    use rapier3d::parry::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
+    let (Some(g1), Some(g2)) = (s1.as_support_map(), s2.as_support_map()) else {
+        let d = rapier3d::parry::query::distance(c1.position(), s1, c2.position(), s2)
+            .ok()?
+            .distance;
+        return (d > CYLINDER_GAP_TOLERANCE_M).then_some(d);
+    };
+    // Most pairs asked about touch: GJK stops as soon as it finds them within the tolerance
+    // (or overlapping), and only a pair proven farther apart gets its distance refined.
+    let pos12 = c1.position().inv_mul(c2.position());
+    let dir = (-pos12.translation).try_normalize().unwrap_or(Vec3::X);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
+    if !matches!(
+        gjk::closest_points(
+            &pos12,
+            g1,
+            g2,
+            CYLINDER_GAP_TOLERANCE_M,
+            false,
+            &mut simplex
+        ),
+        GJKResult::NoIntersection(_)
+    ) {
+        return None;
+    }
+    match gjk::closest_points(&pos12, g1, g2, f32::MAX, true, &mut simplex) {
+        GJKResult::ClosestPoints(p1, p2, _) => {
+            let d = (p1 - p2).length();
+            (d > CYLINDER_GAP_TOLERANCE_M).then_some(d)
+        }
+        _ => None,
     }
 }
 
