@@ -91,8 +91,9 @@ pub struct SimWorld {
     /// Constant forces along slider axes (a stalled jaw motor at its force limit), applied
     /// before every step.
     pub slider_forces: Vec<SliderForce>,
-    /// Drops far hand–hand speculative contacts before the solver.
-    hooks: SelfContactMargin,
+    /// Gives cylinder pairs their true gap and drops far hand–hand speculative contacts
+    /// before the solver.
+    hooks: HandContactHook,
 }
 
 /// The contact hook of every hand collider's pairs. Two jobs:
@@ -102,9 +103,9 @@ pub struct SimWorld {
 ///    segment) reports points up to 16 mm deeper than the two shapes really are: measured
 ///    2026-12-17, a Karlsruhe ring and little finger, which flex in parallel planes 4 mm apart
 ///    and can never touch, pushed each other with 65 N, Barrett fingers with 29 N, and finger
-///    links felt a lid or a can 1–13 mm away with up to 16 N. When such a pair is apart (GJK
-///    distance > 0) no solver contact may claim less than that distance
-///    ([`cylinder_pair_gap`]); the sensor read-out applies the same rule
+///    links felt a lid or a can 1–13 mm away with up to 16 N. When such a pair is more than
+///    [`CYLINDER_GAP_TOLERANCE_M`] apart by GJK, no solver contact may claim less than that
+///    distance ([`cylinder_pair_gap`]); the sensor read-out applies the same rule
 ///    (`contacts::touching_rule`).
 /// 2. [`SimParams::self_contact_margin_m`]: solver contacts between two hand links farther
 ///    apart than the margin are removed, unless the links' relative velocity would close the
@@ -112,12 +113,12 @@ pub struct SimWorld {
 ///    no impulse, so the physics is the same up to the order in which the solver visits the
 ///    remaining constraints (its colouring changes, so results are not bit-identical to not
 ///    dropping them); the solver just does not carry (and factor) it.
-struct SelfContactMargin {
+struct HandContactHook {
     margin: f32,
     dt: f32,
 }
 
-impl PhysicsHooks for SelfContactMargin {
+impl PhysicsHooks for HandContactHook {
     fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
         let colliders = ctx.colliders;
         let (Some(c1), Some(c2)) = (colliders.get(ctx.collider1), colliders.get(ctx.collider2))
@@ -176,7 +177,7 @@ pub const CYLINDER_GAP_TOLERANCE_M: f32 = 1e-4;
 
 /// The exact distance between two colliders more than [`CYLINDER_GAP_TOLERANCE_M`] apart when
 /// one of them is a cylinder and the other is not a ball (the pairs whose parry manifolds can
-/// claim a false depth, see [`SelfContactMargin`]); `None` when they are nearer, or for any
+/// claim a false depth, see [`HandContactHook`]); `None` when they are nearer, or for any
 /// other pair.
 pub(crate) fn cylinder_pair_gap(c1: &Collider, c2: &Collider) -> Option<f32> {
     let (s1, s2) = (c1.shape(), c2.shape());
@@ -413,7 +414,7 @@ impl SimWorld {
             blown_up: false,
             slider_forces: Vec::new(),
             clock: Default::default(),
-            hooks: SelfContactMargin {
+            hooks: HandContactHook {
                 margin: params.self_contact_margin_m,
                 dt: params.dt,
             },
