@@ -1,7 +1,8 @@
 //! Closing in Rapier: every preshape reaches its targets in free space with couplings exact;
 //! the Barrett wrap touches the large cylinder with all three fingers, and its TorqueSwitch
 //! breakaway is visible (proximal holds, distal keeps closing); links of different fingers
-//! collide instead of passing through each other.
+//! collide instead of passing through each other; a contact's force is the impulse the solver
+//! applied in that step.
 use super::util::*;
 use graspmap::math::{Pose, Vec3};
 use graspmap::model::ObjectModel;
@@ -852,4 +853,101 @@ fn cylinder_pairs_apart_never_get_solver_contacts_nearer_than_their_gap() {
         "parry's cylinder manifolds no longer claim false depths: the hook may go"
     );
     assert!(checked > 20, "only {checked} solver contacts checked");
+}
+
+#[test]
+fn a_contact_force_is_an_impulse_the_solver_applied_in_that_step() {
+    // Rapier writes impulses back only to the manifold points it solved. Its manifold reduction
+    // solves at most four points per manifold, and a point left out keeps the impulse of the
+    // last step it was solved in, unchanged while the link moves away (measured: 5.8 N on a
+    // Barrett finger 3 mm from the can). The read-out gives a point only the impulse it got
+    // this step: every point it reports with a force lies on the object, and a link's force is
+    // the sum of its solved points' impulses.
+    use graspmap::sim::contacts::Readout;
+    use graspmap::sim::demo::palm_pose_for;
+    use rapier3d::prelude::NEW_CONTACT_BIT;
+    let hand = load_hand("barrett");
+    let sim = SimParams::default();
+    let can = object("large_cylinder");
+    let pre = hand.preshape("wrap").unwrap();
+    let (lo, _) = can.bounds();
+    let world_t_can = Pose::from_translation(Vec3::new(0.0, 0.0, -lo.z + 1e-4));
+    // Off the can's axis, so the fingers meet it at unequal times and slide along it.
+    let world_t_palm = Pose::from_translation(Vec3::new(0.0, 0.012, 0.0))
+        * palm_pose_for(&can, world_t_can, Placement::Side, 0.002);
+    let base = world_t_palm * hand.base_t_palm().inverse();
+    let mut w = SimWorld::build(
+        &hand,
+        base,
+        &hand.tree.expand(&pre.open),
+        &can,
+        world_t_can,
+        &[(object("table"), Pose::IDENTITY)],
+        &sim,
+    )
+    .unwrap();
+    hold_open(&hand, &mut w, pre);
+    let mut readout = Readout::default();
+    let dt = sim.dt;
+    let (mut stale, mut forces, mut worst) = (0usize, 0usize, 0.0f32);
+    close(&hand, &mut w, pre, &sim, |w| {
+        use graspmap::sim::world::ColliderTag;
+        let tag =
+            |h: rapier3d::prelude::ColliderHandle| ColliderTag::decode(w.pw.colliders[h].user_data);
+        // What the solver applied this step, per hand link on the can.
+        let mut applied = std::collections::BTreeMap::<usize, f32>::new();
+        for pair in w.pw.narrow_phase.contact_pairs() {
+            let link = match (tag(pair.collider1), tag(pair.collider2)) {
+                (Some(ColliderTag::Hand(l)), Some(ColliderTag::Object))
+                | (Some(ColliderTag::Object), Some(ColliderTag::Hand(l))) => l.0,
+                _ => continue,
+            };
+            for m in pair.solver_manifolds() {
+                for (i, p) in m.points.iter().enumerate() {
+                    let solved = m
+                        .data
+                        .solver_contacts
+                        .iter()
+                        .any(|c| (c.contact_id[0] & !NEW_CONTACT_BIT) as usize == i);
+                    if solved {
+                        *applied.entry(link).or_default() += p.data.impulse / dt;
+                    } else if p.data.impulse > 0.0 {
+                        stale += 1;
+                    }
+                }
+            }
+        }
+        let object_collider = w.pw.bodies[w.object].colliders()[0];
+        let co = &w.pw.colliders[object_collider];
+        let mut read = std::collections::BTreeMap::<usize, f32>::new();
+        for t in readout.touching(&hand, w) {
+            if t.force_n > 0.0 && t.body == ColliderTag::Object {
+                forces += 1;
+                *read.entry(t.link.0).or_default() += t.force_n;
+                let d = co
+                    .shape()
+                    .distance_to_point(co.position(), Vec3::from(t.point), true);
+                worst = worst.max(d);
+            }
+        }
+        for (link, f) in &read {
+            let a = applied.get(link).copied().unwrap_or(0.0);
+            assert!(
+                (f - a).abs() <= 1e-3 * a.max(1.0),
+                "{} at {:.3} s: read {f:.3} N, the solver applied {a:.3} N",
+                hand.tree.link_ref(graspmap::model::LinkId(*link)).name,
+                w.t
+            );
+        }
+    });
+    assert!(
+        stale > 0,
+        "no manifold point kept a stale impulse: the scenario no longer tests the rule"
+    );
+    assert!(forces > 100, "only {forces} contact forces read");
+    assert!(
+        worst < 1e-3,
+        "a point {:.2} mm from the can was read as pushing it",
+        worst * 1e3
+    );
 }

@@ -1,7 +1,8 @@
 //! Contact read-out from Rapier's narrow phase: hand contacts per link and real finger (with
 //! the object and with fixtures), tactile pad cells, and checks (hand self-contacts). Only
-//! solver manifold points that touch (distance ≤ 0) or carry an impulse count: speculative
-//! points at the prediction distance are not touch (docs/rapier-notes.md §5.4). Points of one
+//! solver manifold points that touch (distance ≤ 0) or carried an impulse in the last step
+//! count: speculative points at the prediction distance are not touch (docs/rapier-notes.md
+//! §5.4), and a point the solver did not see keeps a stale impulse (`step_impulse`). Points of one
 //! link closer than [`MERGE_RADIUS_M`] are merged (Rapier can report the same point in two
 //! manifolds, which would skew VF means), and the penetration depth comes from a geometric
 //! contact query at the current poses (the manifold's `dist` is from before the solver moved
@@ -70,13 +71,65 @@ enum TouchingRule {
 }
 
 impl TouchingRule {
-    fn touches(self, p: &rapier3d::geometry::Contact) -> bool {
+    /// Whether a point at `dist` that got `impulse` in the last step ([`step_impulse`]) touches.
+    fn touches(self, dist: f32, impulse: f32) -> bool {
         match self {
             TouchingRule::None => false,
-            TouchingRule::Any => p.dist <= 0.0 || p.data.impulse > 0.0,
-            TouchingRule::Pushing => p.data.impulse > 0.0,
+            TouchingRule::Any => dist <= 0.0 || impulse > 0.0,
+            TouchingRule::Pushing => impulse > 0.0,
         }
     }
+}
+
+/// The normal impulse the solver applied at point `i` of manifold `m` in the last step: the
+/// point's stored impulse when it was one of the manifold's solver contacts, else zero. Rapier
+/// writes impulses back only to solver contacts; a point left out of the solver (its manifold
+/// reduction keeps at most four points per manifold, the contact hook drops some) keeps the
+/// impulse of the last step it was solved in, which is not a push now (measured 2026-12-17:
+/// such points up to 5 mm from the object with 10 N, docs/rapier-notes.md §5.15).
+/// `mask` is the manifold's [`solved_mask`].
+fn step_impulse(m: &ContactManifold, mask: u64, i: usize) -> f32 {
+    let solved = if i < 64 {
+        mask & 1 << i != 0
+    } else {
+        solved_ids(m).any(|id| id == i)
+    };
+    if solved {
+        m.points[i].data.impulse
+    } else {
+        0.0
+    }
+}
+
+/// Bit `i` set: point `i` (below 64) was one of the manifold's solver contacts this step.
+fn solved_mask(m: &ContactManifold) -> u64 {
+    solved_ids(m)
+        .filter(|&i| i < 64)
+        .fold(0, |mask, i| mask | 1 << i)
+}
+
+/// The indices of the manifold points the solver saw this step (at most four).
+fn solved_ids(m: &ContactManifold) -> impl Iterator<Item = usize> + '_ {
+    m.data
+        .solver_contacts
+        .iter()
+        .map(|c| (c.contact_id[0] & !NEW_CONTACT_BIT) as usize)
+}
+
+/// Each point of a manifold with the impulse it got in the last step ([`step_impulse`]).
+fn points_with_impulse(
+    m: &ContactManifold,
+) -> impl Iterator<Item = (&rapier3d::geometry::Contact, f32)> {
+    let mask = solved_mask(m);
+    m.points
+        .iter()
+        .enumerate()
+        .map(move |(i, p)| (p, step_impulse(m, mask, i)))
+}
+
+/// Whether a solved point of the manifold pushed in the last step.
+fn pushed(m: &ContactManifold) -> bool {
+    solved_ids(m).any(|i| m.points.get(i).is_some_and(|p| p.data.impulse > 0.0))
 }
 
 /// How a pair's points touch (after [`has_touching_point`]). The shapes' exact distance is
@@ -85,10 +138,10 @@ impl TouchingRule {
 fn touching_rule(w: &SimWorld, pair: &ContactPair) -> TouchingRule {
     let (mut pushing, mut still) = (false, false);
     for m in pair.solver_manifolds() {
-        for p in &m.points {
-            pushing |= p.data.impulse > 0.0;
-            still |= p.dist <= 0.0 && p.data.impulse <= 0.0;
-        }
+        pushing |= pushed(m);
+        let mask = solved_mask(m);
+        still |= (m.points.iter().enumerate())
+            .any(|(i, p)| p.dist <= 0.0 && step_impulse(m, mask, i) <= 0.0);
     }
     match (pushing, still) {
         (false, false) => TouchingRule::None,
@@ -107,11 +160,9 @@ fn touching_rule(w: &SimWorld, pair: &ContactPair) -> TouchingRule {
 /// first (most pairs the narrow phase carries, neighbouring links inside the speculative
 /// margin, have none), before its colliders are looked up.
 fn has_touching_point(pair: &ContactPair) -> bool {
-    pair.solver_manifolds().iter().any(|m| {
-        m.points
-            .iter()
-            .any(|p| p.dist <= 0.0 || p.data.impulse > 0.0)
-    })
+    pair.solver_manifolds()
+        .iter()
+        .any(|m| pushed(m) || m.points.iter().any(|p| p.dist <= 0.0))
 }
 
 fn apart(w: &SimWorld, pair: &ContactPair) -> bool {
@@ -301,8 +352,8 @@ impl Readout {
                 } else {
                     -m.data.normal
                 };
-                for p in &m.points {
-                    if !rule.touches(p) {
+                for (p, impulse) in points_with_impulse(m) {
+                    if !rule.touches(p.dist, impulse) {
                         continue;
                     }
                     let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
@@ -323,7 +374,7 @@ impl Readout {
                             body: other,
                             point: [wp.x, wp.y, wp.z],
                             normal: [n.x, n.y, n.z],
-                            force_n: p.data.impulse / dt,
+                            force_n: impulse / dt,
                             pad: pad_cell,
                         },
                         d,
@@ -482,10 +533,10 @@ pub fn hand_self_pairs(w: &SimWorld) -> Vec<SelfContact> {
             let mut points = 0;
             let mut force_n = 0.0f32;
             for m in pair.solver_manifolds() {
-                for p in &m.points {
-                    if rule.touches(p) {
+                for (p, impulse) in points_with_impulse(m) {
+                    if rule.touches(p.dist, impulse) {
                         points += 1;
-                        force_n = force_n.max(p.data.impulse / dt);
+                        force_n = force_n.max(impulse / dt);
                     }
                 }
             }
