@@ -315,6 +315,27 @@ fn sensing_settings_are_applied() {
     assert_eq!(ip.contact_softness.natural_frequency, 120.0);
     assert_eq!(ip.static_contact_softness.natural_frequency, 60.0);
     assert_close(ip.dt, 1.0 / 480.0, 1e-9, "dt");
+    use rapier3d::dynamics::FrictionModel;
+    assert_eq!(ip.friction_model, FrictionModel::Simplified);
+    // `coulomb_friction` reaches Rapier (rigid–rigid pairs: the object on its fixtures).
+    let coulomb = SimParams {
+        coulomb_friction: true,
+        ..p
+    };
+    let w = SimWorld::build(
+        &hand,
+        Pose::IDENTITY,
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        Pose::from_translation(Vec3::X),
+        &[],
+        &coulomb,
+    )
+    .unwrap();
+    assert_eq!(
+        w.pw.integration_parameters.friction_model,
+        FrictionModel::Coulomb
+    );
 }
 
 /// Rapier gives a contact with a fixed body its own softness: the can resting on the table

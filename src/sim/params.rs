@@ -53,6 +53,11 @@ pub struct SimParams {
     /// hand solver contacts farther apart than this are dropped before the solver (a contact
     /// hook); hand–object and hand–fixture contacts keep the full margin.
     pub self_contact_margin_m: f32,
+    /// Solve friction between two rigid bodies (the object on the table or its stand) per
+    /// contact point with Coulomb's law instead of Rapier's simplified model (one friction
+    /// constraint per manifold plus a twist constraint), default: false. Hand contacts are
+    /// multibody contacts, which Rapier always solves per point with Coulomb's law.
+    pub coulomb_friction: bool,
     /// Gravity along −z, m/s² (default: 9.81).
     pub gravity: f32,
     /// Friction of hand links (default: 0.8, rubber-like pads on plastic/metal).
@@ -92,6 +97,7 @@ impl Default for SimParams {
             joint_damping: 0.1,
             prediction_distance_m: 0.02,
             self_contact_margin_m: 0.004,
+            coulomb_friction: false,
             gravity: 9.81,
             hand_friction: 0.8,
             stall_velocity: 0.15,

@@ -362,6 +362,9 @@ impl SimWorld {
         ip.static_contact_softness.natural_frequency = params.static_contact_frequency_hz;
         ip.static_contact_softness.damping_ratio = params.contact_damping_ratio;
         ip.normalized_prediction_distance = params.prediction_distance_m / ip.length_unit;
+        if params.coulomb_friction {
+            ip.friction_model = rapier3d::dynamics::FrictionModel::Coulomb;
+        }
         // Sensing needs fresh contact points every step (recycling freezes them for ~5 cm).
         ip.contact_recycling = false;
 
