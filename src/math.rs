@@ -89,3 +89,60 @@ impl From<Pose> for PoseRecord {
         }
     }
 }
+
+/// Shapes GJK finds within this distance of each other touch, m: touching shapes come out up
+/// to 14 µm apart (measured 2026-12-17).
+pub const TOUCH_TOLERANCE_M: f32 = 1e-4;
+
+/// The GJK distance of two support-mapped shapes (`pos12`: the second's pose in the first's
+/// frame): `None` when they are within [`TOUCH_TOLERANCE_M`] or overlap, else the distance
+/// GJK finds continuing from the simplex that proved them apart. Most pairs asked about
+/// touch, and GJK stops for them as soon as it knows.
+pub fn gjk_gap(
+    pos12: &Pose,
+    g1: &dyn rapier3d::parry::shape::SupportMap,
+    g2: &dyn rapier3d::parry::shape::SupportMap,
+) -> Option<f32> {
+    use rapier3d::parry::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
+    let dir = (-pos12.translation).try_normalize().unwrap_or(Vec3::X);
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CsoPoint::from_shapes(pos12, g1, g2, dir));
+    if !matches!(
+        gjk::closest_points(pos12, g1, g2, TOUCH_TOLERANCE_M, false, &mut simplex),
+        GJKResult::NoIntersection(_)
+    ) {
+        return None;
+    }
+    match gjk::closest_points(pos12, g1, g2, f32::MAX, true, &mut simplex) {
+        GJKResult::ClosestPoints(p1, p2, _) => {
+            let d = (p1 - p2).length();
+            (d > TOUCH_TOLERANCE_M).then_some(d)
+        }
+        _ => None,
+    }
+}
+
+/// Distance between two shapes at their world poses, m (0 when they overlap; infinity when
+/// parry cannot measure the pair). Not parry's `query::distance` alone: its single exact GJK
+/// run from a fresh start can stop at points far from the closest ones — a 25 mm handle
+/// standing on the 1 m table, 0.05 mm into it, came out 164 mm away (parry 0.31.1, measured
+/// 2026-12-17, docs/rapier-notes.md §5.16). Touch is decided first ([`gjk_gap`]): shapes within
+/// [`TOUCH_TOLERANCE_M`] keep parry's distance only up to that tolerance; for shapes apart the
+/// smaller of the two runs counts (GJK's points lie on the shapes, so a run can only
+/// over-estimate).
+pub fn shape_distance(
+    pa: &Pose,
+    sa: &dyn rapier3d::parry::shape::Shape,
+    pb: &Pose,
+    sb: &dyn rapier3d::parry::shape::Shape,
+) -> f32 {
+    let parry =
+        || rapier3d::parry::query::distance(pa, sa, pb, sb).map_or(f32::INFINITY, |d| d.distance);
+    match (sa.as_support_map(), sb.as_support_map()) {
+        (Some(g1), Some(g2)) => match gjk_gap(&pa.inv_mul(pb), g1, g2) {
+            None => parry().min(TOUCH_TOLERANCE_M),
+            Some(d) => d.min(parry()),
+        },
+        _ => parry(),
+    }
+}

@@ -166,3 +166,36 @@ fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
         );
     }
 }
+
+#[test]
+fn shape_distance_survives_the_gjk_run_that_puts_a_standing_handle_164_mm_off_the_table() {
+    // The fixture check, the scene checks and the miss clearance measure distances between
+    // shapes. parry's `query::distance` runs one exact GJK from a fresh start, and for this
+    // pose — the 25 mm handle standing on the 1 m table, 0.05 mm into it, from the default
+    // sweep — it stops at points 164 mm apart. `math::shape_distance` decides touch first.
+    use graspmap::math::{shape_distance, TOUCH_TOLERANCE_M};
+    use rapier3d::parry::query;
+    use rapier3d::parry::shape::{Cuboid, Cylinder};
+    let table = Cuboid::new(Vec3::new(0.5, 0.5, 0.02));
+    let handle = Cylinder::new(0.055, 0.0125);
+    let world_t_table = Pose::from_translation(Vec3::new(0.0, 0.0, -0.02));
+    let q = Quat::from_xyzw(0.706472, -0.0056497166, -0.00832339, 0.70766956).normalize();
+    let world_t_handle = Pose::from_parts(Vec3::new(0.00065035996, -4.231053e-5, 0.054998793), q);
+    let overlap = query::contact(&world_t_table, &table, &world_t_handle, &handle, 0.0)
+        .unwrap()
+        .expect("the handle stands on the table");
+    assert!(overlap.dist <= 0.0, "{}", overlap.dist);
+    let d = shape_distance(&world_t_table, &table, &world_t_handle, &handle);
+    assert!(d <= TOUCH_TOLERANCE_M, "a touching pair {d} m apart");
+    let parry = query::distance(&world_t_table, &table, &world_t_handle, &handle)
+        .unwrap()
+        .distance;
+    assert!(
+        parry > 0.1,
+        "parry's distance is right here now ({parry} m): the note in math::shape_distance may go"
+    );
+    // Apart, it is the true distance: the handle lifted 30 mm.
+    let lifted = Pose::from_translation(Vec3::new(0.0, 0.0, 0.03)) * world_t_handle;
+    let d = shape_distance(&world_t_table, &table, &lifted, &handle);
+    assert!((d - 0.03).abs() < 2e-3, "lifted 30 mm: {d} m");
+}

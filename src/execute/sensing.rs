@@ -69,9 +69,12 @@ impl KnownFixtures {
             let (sa, fa) = shape_of(&c.geometry);
             let pa = world_t_link * c.origin * fa;
             for (sb, pb) in &self.shapes {
-                if let Ok(d) = rapier3d::parry::query::distance(&pa, sa.as_ref(), pb, sb.as_ref()) {
-                    best = best.min(d.distance);
-                }
+                best = best.min(crate::math::shape_distance(
+                    &pa,
+                    sa.as_ref(),
+                    pb,
+                    sb.as_ref(),
+                ));
             }
         }
         best

@@ -755,8 +755,7 @@ pub fn distance(a: &Shape, world_t_a: Pose, b: &Shape, world_t_b: Pose) -> f32 {
     let (sa, fa) = shape_of(&a.geometry);
     let (sb, fb) = shape_of(&b.geometry);
     let (pa, pb) = (world_t_a * a.origin * fa, world_t_b * b.origin * fb);
-    rapier3d::parry::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref())
-        .map_or(f32::INFINITY, |d| d.distance)
+    crate::math::shape_distance(&pa, sa.as_ref(), &pb, sb.as_ref())
 }
 
 /// Penetration depth of two primitives placed in the world (0 when apart), m.

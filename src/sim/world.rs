@@ -173,7 +173,7 @@ impl PhysicsHooks for HandContactHook {
 /// How far apart GJK may find two shapes whose manifold says they touch before the manifold
 /// is taken to be false: touching shapes come out up to 14 µm apart (measured), the false
 /// depths are 1–16 mm.
-pub const CYLINDER_GAP_TOLERANCE_M: f32 = 1e-4;
+pub const CYLINDER_GAP_TOLERANCE_M: f32 = crate::math::TOUCH_TOLERANCE_M;
 
 /// The exact distance between two colliders more than [`CYLINDER_GAP_TOLERANCE_M`] apart when
 /// one of them is a cylinder and the other is not a ball (the pairs whose parry manifolds can
@@ -185,39 +185,11 @@ pub(crate) fn cylinder_pair_gap(c1: &Collider, c2: &Collider) -> Option<f32> {
     if !cyl || s1.as_ball().is_some() || s2.as_ball().is_some() {
         return None;
     }
-    use rapier3d::parry::query::gjk::{self, CsoPoint, GJKResult, VoronoiSimplex};
     let (Some(g1), Some(g2)) = (s1.as_support_map(), s2.as_support_map()) else {
-        let d = rapier3d::parry::query::distance(c1.position(), s1, c2.position(), s2)
-            .ok()?
-            .distance;
+        let d = crate::math::shape_distance(c1.position(), s1, c2.position(), s2);
         return (d > CYLINDER_GAP_TOLERANCE_M).then_some(d);
     };
-    // Most pairs asked about touch: GJK stops as soon as it finds them within the tolerance
-    // (or overlapping), and only a pair proven farther apart gets its distance refined.
-    let pos12 = c1.position().inv_mul(c2.position());
-    let dir = (-pos12.translation).try_normalize().unwrap_or(Vec3::X);
-    let mut simplex = VoronoiSimplex::new();
-    simplex.reset(CsoPoint::from_shapes(&pos12, g1, g2, dir));
-    if !matches!(
-        gjk::closest_points(
-            &pos12,
-            g1,
-            g2,
-            CYLINDER_GAP_TOLERANCE_M,
-            false,
-            &mut simplex
-        ),
-        GJKResult::NoIntersection(_)
-    ) {
-        return None;
-    }
-    match gjk::closest_points(&pos12, g1, g2, f32::MAX, true, &mut simplex) {
-        GJKResult::ClosestPoints(p1, p2, _) => {
-            let d = (p1 - p2).length();
-            (d > CYLINDER_GAP_TOLERANCE_M).then_some(d)
-        }
-        _ => None,
-    }
+    crate::math::gjk_gap(&c1.position().inv_mul(c2.position()), g1, g2)
 }
 
 /// A force a slider's motor applies between its two bodies along the joint axis: what a
@@ -601,14 +573,9 @@ impl SimWorld {
         let mut best = f32::INFINITY;
         for h in &hand {
             for o in &object {
-                if let Ok(d) = rapier3d::parry::query::distance(
-                    h.position(),
-                    h.shape(),
-                    o.position(),
-                    o.shape(),
-                ) {
-                    best = best.min(d.distance.max(0.0));
-                }
+                let d =
+                    crate::math::shape_distance(h.position(), h.shape(), o.position(), o.shape());
+                best = best.min(d.max(0.0));
             }
         }
         if best.is_finite() {
