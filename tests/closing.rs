@@ -299,17 +299,20 @@ fn sensing_settings_are_applied() {
     // Contact recycling off (fresh points for sensing), stiff contacts, 480 Hz.
     let hand = load_hand("barrett");
     let pre = hand.preshape("wrap").unwrap();
+    let build = |p: &SimParams| {
+        SimWorld::build(
+            &hand,
+            Pose::IDENTITY,
+            &hand.tree.expand(&pre.open),
+            &object("small_block"),
+            Pose::from_translation(Vec3::X),
+            &[],
+            p,
+        )
+        .unwrap()
+    };
     let p = SimParams::default();
-    let w = SimWorld::build(
-        &hand,
-        Pose::IDENTITY,
-        &hand.tree.expand(&pre.open),
-        &object("small_block"),
-        Pose::from_translation(Vec3::X),
-        &[],
-        &p,
-    )
-    .unwrap();
+    let w = build(&p);
     let ip = &w.pw.integration_parameters;
     assert!(!ip.contact_recycling);
     assert_eq!(ip.contact_softness.natural_frequency, 120.0);
@@ -322,18 +325,8 @@ fn sensing_settings_are_applied() {
         coulomb_friction: true,
         ..p
     };
-    let w = SimWorld::build(
-        &hand,
-        Pose::IDENTITY,
-        &hand.tree.expand(&pre.open),
-        &object("small_block"),
-        Pose::from_translation(Vec3::X),
-        &[],
-        &coulomb,
-    )
-    .unwrap();
     assert_eq!(
-        w.pw.integration_parameters.friction_model,
+        build(&coulomb).pw.integration_parameters.friction_model,
         FrictionModel::Coulomb
     );
 }
