@@ -9,7 +9,7 @@
 
 use super::params::SimParams;
 use crate::error::{Error, Result};
-use crate::math::{rotation_arc, Pose, Vec3};
+use crate::math::{rotation_arc, Pose, Vec3, TOUCH_TOLERANCE_M};
 use crate::model::urdf::{Geometry, JointKind, KinematicTree, Shape};
 use crate::model::{FingerId, HandModel, JointId, LinkId, ObjectModel};
 use rapier3d::prelude::*;
@@ -104,7 +104,7 @@ pub struct SimWorld {
 ///    2026-12-17, a Karlsruhe ring and little finger, which flex in parallel planes 4 mm apart
 ///    and can never touch, pushed each other with 65 N, Barrett fingers with 29 N, and finger
 ///    links felt a lid or a can 1–13 mm away with up to 16 N. When such a pair is more than
-///    [`CYLINDER_GAP_TOLERANCE_M`] apart by GJK, no solver contact may claim less than that
+///    [`TOUCH_TOLERANCE_M`] apart by GJK, no solver contact may claim less than that
 ///    distance ([`cylinder_pair_gap`]); the sensor read-out applies the same rule
 ///    (`contacts::touching_rule`).
 /// 2. [`SimParams::self_contact_margin_m`]: solver contacts between two hand links farther
@@ -159,7 +159,7 @@ impl PhysicsHooks for HandContactHook {
         }
         if let Some(gap) = cylinder_pair_gap(c1, c2) {
             for c in m.solver_contacts.iter_mut() {
-                if c.dist < gap - CYLINDER_GAP_TOLERANCE_M {
+                if c.dist < gap - TOUCH_TOLERANCE_M {
                     c.dist = gap;
                 }
             }
@@ -170,12 +170,8 @@ impl PhysicsHooks for HandContactHook {
     }
 }
 
-/// How far apart GJK may find two shapes whose manifold says they touch before the manifold
-/// is taken to be false: touching shapes come out up to 14 µm apart (measured), the false
-/// depths are 1–16 mm.
-pub const CYLINDER_GAP_TOLERANCE_M: f32 = crate::math::TOUCH_TOLERANCE_M;
-
-/// The exact distance between two colliders more than [`CYLINDER_GAP_TOLERANCE_M`] apart when
+/// The exact distance between two colliders more than [`TOUCH_TOLERANCE_M`] apart (the false
+/// depths are 1–16 mm) when
 /// one of them is a cylinder and the other is not a ball (the pairs whose parry manifolds can
 /// claim a false depth, see [`HandContactHook`]); `None` when they are nearer, or for any
 /// other pair.
@@ -187,7 +183,7 @@ pub(crate) fn cylinder_pair_gap(c1: &Collider, c2: &Collider) -> Option<f32> {
     }
     let (Some(g1), Some(g2)) = (s1.as_support_map(), s2.as_support_map()) else {
         let d = crate::math::shape_distance(c1.position(), s1, c2.position(), s2);
-        return (d > CYLINDER_GAP_TOLERANCE_M).then_some(d);
+        return (d > TOUCH_TOLERANCE_M).then_some(d);
     };
     crate::math::gjk_gap(&c1.position().inv_mul(c2.position()), g1, g2)
 }
@@ -573,9 +569,12 @@ impl SimWorld {
         let mut best = f32::INFINITY;
         for h in &hand {
             for o in &object {
-                let d =
-                    crate::math::shape_distance(h.position(), h.shape(), o.position(), o.shape());
-                best = best.min(d.max(0.0));
+                best = best.min(crate::math::shape_distance(
+                    h.position(),
+                    h.shape(),
+                    o.position(),
+                    o.shape(),
+                ));
             }
         }
         if best.is_finite() {
