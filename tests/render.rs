@@ -18,13 +18,7 @@ use std::sync::OnceLock;
 fn trial() -> &'static (Models, TrialOutcome, Vec<u8>) {
     static T: OnceLock<(Models, TrialOutcome, Vec<u8>)> = OnceLock::new();
     T.get_or_init(|| {
-        let models = Models::load(
-            &repo().join("hands"),
-            &repo().join("scenes"),
-            &["barrett".to_string()],
-            &["large_diameter".to_string()],
-        )
-        .unwrap();
+        let models = repo_models(&["barrett".to_string()], &["large_diameter".to_string()]);
         let spec = TrialSpec::single("barrett", "large_diameter", ObjectError::NONE, 0, true);
         let out = graspmap::trial::run(&models, &spec, &Params::default()).unwrap();
         let bytes = graspmap::log::write(&out, &models, &LogMeta::default()).unwrap();

@@ -451,3 +451,113 @@ fn every_shipped_sweep_loads_and_expands() {
     let e = SweepSpec::load(&repo().join("sweeps/ensemble_default.json")).unwrap();
     assert_eq!(e.trials().len(), 84 * 5);
 }
+
+/// SPEC §3: a result counts only if it survives halving the timestep. With `timestep_check`
+/// every trial is run again at dt/2; its record keeps what that run came to (the same as running
+/// the trial at dt/2 on its own), whether it survived, and the tables average only survivors.
+#[test]
+fn a_checked_sweep_averages_only_the_results_that_survive_half_the_timestep() {
+    use graspmap::trial::{Params, TrialRecord};
+    let d = setup("timestep_check");
+    let text = serde_json::json!({
+        "version": 1, "name": "checked", "hands": ["barrett"], "scenes": ["large_diameter"],
+        "include_no_error": false, "rho_m": [0.05], "directions": 6, "hold_test": true,
+        "timestep_check": true
+    })
+    .to_string();
+    let spec = SweepSpec::parse(&text, Path::new("checked.json")).unwrap();
+    run_sweep(&cfg(spec.clone(), d.clone(), 2, false)).unwrap();
+    let records: Vec<TrialRecord> = spec
+        .trials()
+        .iter()
+        .map(|t| {
+            let p = d
+                .join("trials")
+                .join(format!("{}.json", TrialRecord::file_stem(&t.id)));
+            serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+        })
+        .collect();
+    assert_eq!(records.len(), 6);
+    // The check is the trial at dt/2 through the same door.
+    let models = repo_models(&spec.hands, &spec.scenes);
+    let t = &spec.trials()[1];
+    let mut half = Params::default();
+    half.sim.dt /= 2.0;
+    let alone = TrialRecord::of(&graspmap::trial::run(&models, t, &half).unwrap(), "x");
+    let h = records[1].half_timestep.as_ref().unwrap();
+    assert_eq!(
+        (
+            h.outcome,
+            &h.fingers,
+            h.vfs,
+            h.position_error_mm,
+            h.orientation_error_deg
+        ),
+        (
+            alone.outcome,
+            &alone.fingers,
+            (alone.robot_vfs, alone.human_vfs),
+            alone.position_error_mm,
+            alone.orientation_error_deg
+        )
+    );
+    // Survival is the convergence study's criterion over dt and dt/2.
+    for r in &records {
+        let h = r.half_timestep.as_ref().unwrap();
+        let within = |a: Option<f64>, b: Option<f64>, tol: f64| match (a, b) {
+            (Some(a), Some(b)) => (a - b).abs() < tol,
+            (None, None) => true,
+            _ => false,
+        };
+        let expect = h.outcome == r.outcome
+            && h.fingers == r.fingers
+            && h.vfs == (r.robot_vfs, r.human_vfs)
+            && within(h.position_error_mm, r.position_error_mm, 3.0)
+            && within(h.orientation_error_deg, r.orientation_error_deg, 5.0);
+        assert_eq!(h.survives, expect, "{}", r.plan.id);
+    }
+    // The table's n and mean are the survivors'; the others are counted as unresolved.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let row = &summary["rows"][0];
+    let kept: Vec<f64> = records
+        .iter()
+        .filter(|r| r.counts())
+        .filter_map(|r| r.position_error_mm)
+        .collect();
+    let unresolved = records.iter().filter(|r| !r.counts()).count();
+    assert_eq!(row["scored"].as_u64().unwrap() as usize, kept.len());
+    assert_eq!(row["unresolved"].as_u64().unwrap() as usize, unresolved);
+    if !kept.is_empty() {
+        let mean = kept.iter().sum::<f64>() / kept.len() as f64;
+        let m = row["position_error_mm"]["mean"].as_f64().unwrap();
+        assert!((m - mean).abs() < 2e-6, "{m} vs {mean}");
+    }
+    // Whatever this physics makes of the six: a result marked unresolved leaves the means.
+    let mut marked = records.clone();
+    for (i, r) in marked.iter_mut().enumerate() {
+        r.half_timestep.as_mut().unwrap().survives = i != 0;
+    }
+    let rows = graspmap::sweep::report::summarize(&marked);
+    let rest: Vec<f64> = records[1..]
+        .iter()
+        .filter_map(|r| r.position_error_mm)
+        .collect();
+    assert_eq!(rows[0].unresolved, Some(1));
+    assert_eq!(rows[0].scored, rest.len());
+    assert_eq!(rows[0].position_error_mm.n, rest.len());
+    let mean = rest.iter().sum::<f64>() / rest.len() as f64;
+    assert!((rows[0].position_error_mm.mean.unwrap() - mean).abs() < 2e-6);
+    let csv = std::fs::read_to_string(d.join("trials.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .contains(",half_dt_survives,half_dt_outcome,"));
+    let md = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert!(
+        md.contains(&format!("6 checked, **{unresolved} unresolved**"))
+            && md.contains(&format!("{}/6 ({unresolved} unresolved)", kept.len())),
+        "{md}"
+    );
+}

@@ -5,7 +5,6 @@
 //! could not vary any parameter.
 use super::util::*;
 use graspmap::execute::{ObjectError, TrialSpec};
-use graspmap::model::Models;
 use graspmap::sweep::{run_sweep, SweepConfig, SweepSpec};
 use graspmap::trial::{Params, Status, TrialRecord};
 use std::path::{Path, PathBuf};
@@ -203,13 +202,7 @@ fn the_door_gives_what_the_sweep_records() {
     let spec = SweepSpec::parse(&text, Path::new("one.json")).unwrap();
     run_sweep(&cfg(spec.clone(), d.clone(), false)).unwrap();
     let rec = &read_records(&d)[0];
-    let models = Models::load(
-        &repo().join("hands"),
-        &repo().join("scenes"),
-        &spec.hands,
-        &spec.scenes,
-    )
-    .unwrap();
+    let models = repo_models(&spec.hands, &spec.scenes);
     let t = &spec.trials()[0];
     let o = graspmap::trial::run(&models, t, &Params::default()).unwrap();
     assert_eq!(o.status, Status::Ok);
@@ -222,13 +215,7 @@ fn the_door_gives_what_the_sweep_records() {
 
 #[test]
 fn bad_parameters_and_unknown_models_are_errors_not_trials() {
-    let models = Models::load(
-        &repo().join("hands"),
-        &repo().join("scenes"),
-        &["barrett".to_string()],
-        &["pinch".to_string()],
-    )
-    .unwrap();
+    let models = repo_models(&["barrett".to_string()], &["pinch".to_string()]);
     let mut p = Params::default();
     assert!(p.set("hand_friction", &serde_json::json!(0.5)).is_ok());
     let e = p.set("no_such", &serde_json::json!(1)).unwrap_err();
@@ -331,13 +318,7 @@ fn convergence_study_compares_each_trial_across_settings() {
     })
     .to_string();
     let spec = SweepSpec::parse(&text, Path::new("conv.json")).unwrap();
-    let models = Models::load(
-        &repo().join("hands"),
-        &repo().join("scenes"),
-        &spec.hands,
-        &spec.scenes,
-    )
-    .unwrap();
+    let models = repo_models(&spec.hands, &spec.scenes);
     let st = study(&models, &spec).unwrap();
     assert_eq!(st.rows.len(), 1);
     let r = &st.rows[0];
@@ -429,13 +410,7 @@ fn convergence_study_compares_each_trial_across_settings() {
 
 #[test]
 fn the_phase_clock_accounts_for_every_step_of_a_trial() {
-    let models = Models::load(
-        &repo().join("hands"),
-        &repo().join("scenes"),
-        &["barrett".to_string()],
-        &["large_diameter".to_string()],
-    )
-    .unwrap();
+    let models = repo_models(&["barrett".to_string()], &["large_diameter".to_string()]);
     let spec = TrialSpec::single("barrett", "large_diameter", ObjectError::NONE, 0, true);
     let o = graspmap::trial::run(&models, &spec, &Params::default()).unwrap();
     let t = o.trial.as_ref().unwrap();

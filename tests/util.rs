@@ -14,6 +14,12 @@ pub fn load_hand(name: &str) -> graspmap::model::HandModel {
     graspmap::model::HandModel::load(&hand_dir(name)).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The shipped hands and scenes a test names, loaded from the repository.
+pub fn repo_models(hands: &[String], scenes: &[String]) -> graspmap::model::Models {
+    graspmap::model::Models::load(&repo().join("hands"), &repo().join("scenes"), hands, scenes)
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// A fresh, empty directory for one test.
 pub fn setup(test: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("graspmap-test-{}-{test}", std::process::id()));

@@ -176,6 +176,21 @@ fn verdict(readings: &[Reading]) -> (bool, bool, Option<f64>, Option<f64>) {
     (ok, same_class, ps, os)
 }
 
+/// What `half`, the trial `main` re-run at half the timestep, came to, and whether `main`
+/// survives it: the study's criterion over the two settings (same class, VF errors within
+/// [`POSITION_TOL_MM`] / [`ORIENTATION_TOL_DEG`]). A failed run at either setting does not survive.
+pub fn half_timestep(main: &TrialRecord, half: &TrialRecord) -> crate::trial::HalfTimestep {
+    let both_ok = main.status.is_ok() && half.status.is_ok();
+    crate::trial::HalfTimestep {
+        outcome: half.outcome,
+        fingers: half.fingers.clone(),
+        vfs: (half.robot_vfs, half.human_vfs),
+        position_error_mm: half.position_error_mm,
+        orientation_error_deg: half.orientation_error_deg,
+        survives: both_ok && verdict(&[Reading::of(main), Reading::of(half)]).0,
+    }
+}
+
 /// [`row`], with the trial's readings scored against the human reference made at the defaults
 /// too (`fixed`, setting order; `fixed[0]` is `readings[0]`).
 pub fn row_with_fixed_reference(

@@ -371,7 +371,7 @@ pub fn write_report_html<W: Write>(
             r.robot_vfs,
             r.human_vfs,
             r.replans,
-            esc(&r.flags.join(" "))
+            esc(&flags_cell(r))
         );
     }
     let _ = writeln!(s, "</tbody></table>");
@@ -495,6 +495,16 @@ impl Write for FileSink {
         }
         Ok(())
     }
+}
+
+/// The trial table's flags, and `unresolved_at_half_dt` for a result the timestep check left
+/// out of the means (so the filter finds them).
+fn flags_cell(r: &TrialRecord) -> String {
+    let mut f = r.flags.clone();
+    if !r.counts() {
+        f.push("unresolved_at_half_dt".into());
+    }
+    f.join(" ")
 }
 
 #[cfg(test)]

@@ -65,8 +65,13 @@ pub struct SummaryRow {
     pub params: String,
     /// Trials.
     pub trials: usize,
-    /// Trials with a VF error (the n of the error statistics).
+    /// Trials with a VF error (the n of the error statistics); with the timestep check, only
+    /// those that survived it.
     pub scored: usize,
+    /// With the timestep check (sweep spec `timestep_check`): trials whose class or VF errors
+    /// changed at half the timestep — left out of the error statistics.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unresolved: Option<usize>,
     /// Failed trials.
     pub failed: usize,
     /// Trials by outcome (`held`, `dropped`, `grasped`, `missed`, `pushed_away`, `arm_limit`,
@@ -133,8 +138,22 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
         .into_iter()
         .map(|((hand, grasp, condition, params), rs)| {
             let ok: Vec<&&TrialRecord> = rs.iter().filter(|r| r.status.is_ok()).collect();
-            let pos: Vec<f64> = ok.iter().filter_map(|r| r.position_error_mm).collect();
-            let ori: Vec<f64> = ok.iter().filter_map(|r| r.orientation_error_deg).collect();
+            // A result counts only if it survived halving the timestep (when that was checked).
+            let pos: Vec<f64> = ok
+                .iter()
+                .filter(|r| r.counts())
+                .filter_map(|r| r.position_error_mm)
+                .collect();
+            let ori: Vec<f64> = ok
+                .iter()
+                .filter(|r| r.counts())
+                .filter_map(|r| r.orientation_error_deg)
+                .collect();
+            let unresolved = rs.iter().any(|r| r.half_timestep.is_some()).then(|| {
+                ok.iter()
+                    .filter(|r| r.half_timestep.as_ref().is_some_and(|h| !h.survives))
+                    .count()
+            });
             let mut unmatched = BTreeMap::new();
             for r in &ok {
                 for u in &r.unmatched_human {
@@ -159,6 +178,7 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 params,
                 trials: rs.len(),
                 scored: pos.len(),
+                unresolved,
                 failed: rs.len() - ok.len(),
                 outcomes,
                 position_error_mm: stat(&pos),
@@ -206,6 +226,10 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .into_iter()
         .collect();
     let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume,close_clearance_mm");
+    let checked = records.iter().any(|r| r.half_timestep.is_some());
+    if checked {
+        s.push_str(",half_dt_survives,half_dt_outcome,half_dt_fingers,half_dt_vfs,half_dt_position_error_mm,half_dt_orientation_error_deg");
+    }
     for g in &grid {
         s.push(',');
         s.push_str(g);
@@ -277,6 +301,24 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             r.gws_volume.map(|v| format!("{v:.4e}")).unwrap_or_default()
         );
         let _ = write!(s, ",{:.2}", r.close_clearance_m * 1e3);
+        if checked {
+            match &r.half_timestep {
+                Some(h) => {
+                    let _ = write!(
+                        s,
+                        ",{},{},{},{}/{},{},{}",
+                        h.survives,
+                        h.outcome,
+                        h.fingers.join(";"),
+                        h.vfs.0,
+                        h.vfs.1,
+                        opt(h.position_error_mm, 3),
+                        opt(h.orientation_error_deg, 3)
+                    );
+                }
+                None => s.push_str(",,,,,,"),
+            }
+        }
         for g in &grid {
             let v = p.params.get(g).map(|v| v.to_string()).unwrap_or_default();
             let _ = write!(s, ",{v}");
@@ -298,8 +340,10 @@ pub fn report_md(
     let outcomes = count_outcomes(records);
     let scored = records
         .iter()
-        .filter(|r| r.position_error_mm.is_some())
+        .filter(|r| r.position_error_mm.is_some() && r.counts())
         .count();
+    let checked = records.iter().filter(|r| r.half_timestep.is_some()).count();
+    let unresolved = records.iter().filter(|r| !r.counts()).count();
     let counts = [
         "held",
         "dropped",
@@ -324,7 +368,10 @@ pub fn report_md(
         "graspmap {}, git commit {commit}, configuration {hash}.\n",
         env!("CARGO_PKG_VERSION")
     );
-    let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; pushed away = it touched the object before the end of closing (approach or closing) but no longer touched it then; dropped = touching at the end of closing, but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len());
+    let _ = writeln!(s, "{} trials: {counts}. {scored} of them scored{} (a VF error exists: the robot touched the object and at least one robot VF was matched to a human one). Missed = the hand closed without touching the object; pushed away = it touched the object before the end of closing (approach or closing) but no longer touched it then; dropped = touching at the end of closing, but the object did not follow the 10 cm lift. VF errors are against the human reference grasp of each scene; with unequal VF counts they are lower bounds (see `unmatched`). Position error mm, orientation error deg, as mean ± std [min, max] over the scored trials of the condition (n = the scored column).\n", records.len(), if checked > 0 { " and resolved at half the timestep" } else { "" });
+    if checked > 0 {
+        let _ = writeln!(s, "Every trial was run again at half the timestep (`timestep_check`; SPEC §3: a result counts only if it survives halving the timestep): {checked} checked, **{unresolved} unresolved** — their outcome, fingers in contact or VF counts changed there, or a VF error moved by 3 mm / 5° or more (the convergence study's criterion, docs/convergence.md). Unresolved trials are counted in the outcome columns but left out of every VF error statistic (\"scored/trials (k unresolved)\"); `half_dt_*` in trials.csv say what each came to at dt/2.\n");
+    }
     let held: Vec<&TrialRecord> = records
         .iter()
         .filter(|r| r.outcome == Outcome::Held)
@@ -387,6 +434,7 @@ pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
             format!("{m:.1} ± {sd:.1} [{lo:.1}, {hi:.1}]")
         }
         (Some(m), _, _, _) => format!("{m:.1}"),
+        _ if r.unresolved.is_some_and(|u| u > 0) => "– (none resolved)".into(),
         _ => "– (none scored)".into(),
     };
     let un = if r.unmatched_human.is_empty() {
@@ -410,7 +458,10 @@ pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
             String::new()
         },
         r.scored,
-        r.trials,
+        match r.unresolved {
+            Some(u) => format!("{} ({u} unresolved)", r.trials),
+            None => r.trials.to_string(),
+        },
         n("missed"),
         n("pushed_away"),
         n("dropped"),

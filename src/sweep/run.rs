@@ -220,15 +220,29 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         config_hash: hash,
         extra: Default::default(),
     };
+    let check = cfg.spec.timestep_check;
     let results: Vec<Result<()>> = pool.install(|| {
-        let refs = match references(&models, &todo) {
+        // The references of both settings when every trial is checked at half the timestep.
+        let mut ref_jobs = todo.clone();
+        if check {
+            ref_jobs.extend(todo.iter().map(|(t, p)| (t.clone(), half_timestep(p))));
+        }
+        let refs = match references(&models, &ref_jobs) {
             Ok(r) => r,
             Err(e) => return vec![Err(e)],
         };
         todo.par_iter()
             .map(|(t, p)| {
                 let logs = cfg.logs.then_some(logs_dir.as_path());
-                let rec = run_and_record(&models, t, p, reference_of(&refs, t, p)?, logs, &meta)?;
+                let mut rec =
+                    run_and_record(&models, t, p, reference_of(&refs, t, p)?, logs, &meta)?;
+                if check && rec.status.is_ok() {
+                    let ph = half_timestep(p);
+                    let o =
+                        crate::trial::run_against(&models, t, &ph, reference_of(&refs, t, &ph)?)?;
+                    let half = TrialRecord::of(&o, &meta.config_hash);
+                    rec.half_timestep = Some(super::convergence::half_timestep(&rec, &half));
+                }
                 if !rec.status.is_ok() {
                     let n = failed_now.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     bar.set_message(n.to_string());
@@ -273,6 +287,13 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         skipped,
         failed,
     })
+}
+
+/// `p` at half its timestep (the same trial otherwise).
+fn half_timestep(p: &Params) -> Params {
+    let mut h = *p;
+    h.sim.dt /= 2.0;
+    h
 }
 
 /// One trial through the door, its log (when `logs_dir` is given) and its record.

@@ -124,6 +124,11 @@ pub struct SweepSpec {
     /// conditions defines the trials; ids and reports name the values.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub param_grid: BTreeMap<String, Vec<Value>>,
+    /// Run every trial again at half the timestep and count in the tables' means only the
+    /// results that survive it (same outcome, fingers in contact and VF counts; VF errors within
+    /// 3 mm / 5°: SPEC §3). Each checked trial costs about three times as much.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub timestep_check: bool,
     /// Refuse a spec that expands to more trials than this (default [`DEFAULT_MAX_TRIALS`]):
     /// specs are counted before they are expanded, so a typo cannot exhaust memory.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -17,7 +17,7 @@ pub mod params;
 pub mod record;
 
 pub use params::Params;
-pub use record::{Outcome, RecordStatus, TrialRecord};
+pub use record::{HalfTimestep, Outcome, RecordStatus, TrialRecord};
 
 use crate::error::{Error, Result};
 use crate::execute::trial::human_grasp_centre;

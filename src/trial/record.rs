@@ -91,6 +91,37 @@ pub struct TrialRecord {
     /// Grasp-wrench-space volume of the final contacts.
     #[serde(default)]
     pub gws_volume: Option<f64>,
+    /// The same trial run again at half the timestep (sweep spec `timestep_check`): what it came
+    /// to there and whether this result survives it (SPEC §3). `None` when not checked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub half_timestep: Option<HalfTimestep>,
+}
+
+/// A trial re-run at half the timestep, as its record keeps it: the class the convergence study
+/// compares (outcome, real fingers in contact, VF counts) and the VF errors.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct HalfTimestep {
+    /// Outcome at dt/2.
+    pub outcome: Outcome,
+    /// Real fingers in contact at the end of closing, at dt/2.
+    pub fingers: Vec<String>,
+    /// Robot / human VF counts at dt/2.
+    pub vfs: (usize, usize),
+    /// VF position error at dt/2, mm.
+    pub position_error_mm: Option<f64>,
+    /// VF orientation error at dt/2, deg.
+    pub orientation_error_deg: Option<f64>,
+    /// Same class at dt and dt/2 and VF errors within the convergence study's tolerances
+    /// (3 mm, 5°): the result counts. Tables average only results that survive.
+    pub survives: bool,
+}
+
+impl TrialRecord {
+    /// Whether this result counts in a table's means: it survived halving the timestep, or it
+    /// was not checked.
+    pub fn counts(&self) -> bool {
+        self.half_timestep.as_ref().is_none_or(|h| h.survives)
+    }
 }
 
 /// What a trial came to, as the report counts it.
@@ -234,6 +265,7 @@ impl TrialRecord {
                     close_clearance_m: phys.close_clearance_m,
                     epsilon: o.quality.map(|q| q.epsilon),
                     gws_volume: o.quality.map(|q| q.volume),
+                    half_timestep: None,
                     ..TrialRecord::empty(o, hash)
                 }
             }
@@ -288,6 +320,7 @@ impl TrialRecord {
             close_clearance_m: 0.0,
             epsilon: None,
             gws_volume: None,
+            half_timestep: None,
         }
     }
 
