@@ -554,6 +554,19 @@ fn a_checked_sweep_averages_only_the_results_that_survive_half_the_timestep() {
         .next()
         .unwrap()
         .contains(",half_dt_survives,half_dt_outcome,"));
+    // The audit names every unresolved result (SPEC §3 as a criterion of the checked sweep).
+    let checks = graspmap::sweep::audit::of_sweep(&spec, &records);
+    let c = checks
+        .iter()
+        .find(|c| c.criterion.contains("survives halving") && c.applies_to == "pose errors")
+        .unwrap();
+    assert_eq!((c.n, c.pass), (6, 6 - unresolved));
+    for r in records.iter().filter(|r| !r.counts()) {
+        assert!(
+            c.violations.iter().any(|v| v.starts_with(&r.plan.id)),
+            "{c:?}"
+        );
+    }
     let md = std::fs::read_to_string(d.join("report.md")).unwrap();
     assert!(
         md.contains(&format!("6 checked, **{unresolved} unresolved**"))

@@ -99,7 +99,7 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
             })
         })
     };
-    vec![
+    let mut checks = vec![
         check(
             &perfect,
             "held the 10 cm lift".into(),
@@ -205,7 +205,57 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
                 |v| format!("{:.1} mm", v * 1e3),
             ),
         ),
-    ]
+    ];
+    // SPEC §3, where the sweep checked it (`timestep_check`): every result survives dt/2.
+    if records.iter().any(|r| r.half_timestep.is_some()) {
+        for (set, name) in [(&perfect, "perfect data"), (&errors, "pose errors")] {
+            checks.push(check(
+                set,
+                "the result survives halving the timestep (SPEC §3)".into(),
+                name,
+                1.0,
+                Box::new(|r| failed(r).or_else(|| unresolved(r))),
+            ));
+        }
+    }
+    checks
+}
+
+/// A result that changed at half the timestep (or was not checked there), shown by both
+/// settings' class and errors; ranked by the larger VF error change.
+fn unresolved(r: &TrialRecord) -> Option<(f64, String)> {
+    let Some(h) = &r.half_timestep else {
+        return Some((f64::INFINITY, "not checked at dt/2".into()));
+    };
+    if h.survives {
+        return None;
+    }
+    let err = |p: Option<f64>, o: Option<f64>| match (p, o) {
+        (Some(p), Some(o)) => format!(" {p:.1} mm / {o:.1}°"),
+        _ => String::new(),
+    };
+    let d = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (Some(a), Some(b)) => (a - b).abs(),
+        _ => f64::INFINITY,
+    };
+    let bad = d(r.position_error_mm, h.position_error_mm)
+        .max(d(r.orientation_error_deg, h.orientation_error_deg));
+    Some((
+        bad,
+        format!(
+            "{} {} {}/{}{} at dt, {} {} {}/{}{} at dt/2",
+            r.outcome,
+            r.fingers.join("+"),
+            r.robot_vfs,
+            r.human_vfs,
+            err(r.position_error_mm, r.orientation_error_deg),
+            h.outcome,
+            h.fingers.join("+"),
+            h.vfs.0,
+            h.vfs.1,
+            err(h.position_error_mm, h.orientation_error_deg)
+        ),
+    ))
 }
 
 /// [`audit`] with the arm's limits of `spec` (its parameters and each trial's grid values).
