@@ -21,6 +21,8 @@
 //! agrees across the settings when its held and scored counts stay within binomial noise
 //! ([`count_tolerance`]) and its mean VF errors within 3 mm / 5°.
 
+use super::criterion::verdict;
+pub use super::criterion::{Class, Reading, ORIENTATION_TOL_DEG, POSITION_TOL_MM};
 use super::spec::SweepSpec;
 use crate::error::{Error, Result};
 use crate::execute::TrialSpec;
@@ -29,11 +31,6 @@ use crate::trial::{Params, Reference, TrialOutcome, TrialRecord};
 use serde::Serialize;
 use std::fmt::Write;
 use std::sync::Arc;
-
-/// Largest change of the VF position error a converged trial may show, mm.
-pub const POSITION_TOL_MM: f64 = 3.0;
-/// Largest change of the VF orientation error a converged trial may show, deg.
-pub const ORIENTATION_TOL_DEG: f64 = 5.0;
 
 /// Relative change of the timestep in the knife-edge probe.
 pub const KNIFE_EDGE_REL_DT: f32 = 1e-6;
@@ -87,17 +84,6 @@ pub fn probe(base: Params) -> Setting {
     }
 }
 
-/// What a trial came to at one setting: the class that must not change, and the errors.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Class {
-    /// Outcome (held, dropped, missed, …).
-    pub outcome: String,
-    /// Real fingers in contact at the end of closing.
-    pub fingers: Vec<String>,
-    /// Robot / human VF counts.
-    pub vfs: (usize, usize),
-}
-
 /// One trial across the settings.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
@@ -131,64 +117,10 @@ pub struct Row {
     pub knife_edge: bool,
 }
 
-/// What one run of a trial came to: its class and VF errors (mm, deg).
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Reading {
-    /// Outcome, fingers, VF counts.
-    pub class: Class,
-    /// VF position error, mm.
-    pub position_mm: Option<f64>,
-    /// VF orientation error, deg.
-    pub orientation_deg: Option<f64>,
-}
-
-impl Reading {
-    /// The reading of a trial record.
-    pub fn of(r: &TrialRecord) -> Reading {
-        Reading {
-            class: Class {
-                outcome: r.outcome.to_string(),
-                fingers: r.fingers.clone(),
-                vfs: (r.robot_vfs, r.human_vfs),
-            },
-            position_mm: r.position_error_mm,
-            orientation_deg: r.orientation_error_deg,
-        }
-    }
-}
-
 /// One trial's row from its readings at the study's settings (the defaults first) and at the
 /// probe.
 pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
     row_with_fixed_reference(id, readings, readings, probe)
-}
-
-/// Whether readings (one per setting) are converged — the same class everywhere and the VF
-/// errors within tolerance — with the same-class test and the two spreads it judged.
-fn verdict(readings: &[Reading]) -> (bool, bool, Option<f64>, Option<f64>) {
-    let same_class = readings.iter().all(|r| r.class == readings[0].class);
-    let pos: Vec<Option<f64>> = readings.iter().map(|r| r.position_mm).collect();
-    let ori: Vec<Option<f64>> = readings.iter().map(|r| r.orientation_deg).collect();
-    let (ps, os) = (spread(&pos), spread(&ori));
-    let ok = same_class
-        && ps.is_some_and(|p| p < POSITION_TOL_MM)
-        && os.is_some_and(|o| o < ORIENTATION_TOL_DEG);
-    (ok, same_class, ps, os)
-}
-
-/// What `half`, the trial `main` re-run at half the timestep, came to, and whether `main`
-/// survives it: the study's criterion over the two settings (same class, VF errors within
-/// [`POSITION_TOL_MM`] / [`ORIENTATION_TOL_DEG`]). A failed run at either setting does not survive.
-pub fn half_timestep(main: &TrialRecord, half: &TrialRecord) -> crate::trial::HalfTimestep {
-    let both_ok = main.status.is_ok() && half.status.is_ok();
-    crate::trial::HalfTimestep {
-        outcome: half.outcome,
-        fingers: half.fingers.clone(),
-        vfs: (half.robot_vfs, half.human_vfs),
-        position_error_mm: half.position_error_mm,
-        orientation_error_deg: half.orientation_error_deg,
-        survives: both_ok && verdict(&[Reading::of(main), Reading::of(half)]).0,
-    }
 }
 
 /// [`row`], with the trial's readings scored against the human reference made at the defaults
@@ -306,16 +238,6 @@ pub struct Study {
     pub rows: Vec<Row>,
     /// One row per scene: its human reference across the settings.
     pub references: Vec<ReferenceRow>,
-}
-
-fn spread(v: &[Option<f64>]) -> Option<f64> {
-    let xs: Vec<f64> = v.iter().flatten().copied().collect();
-    if !xs.is_empty() && xs.len() != v.len() {
-        return None; // scored at some settings only: the class already differs
-    }
-    let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    Some(if xs.is_empty() { 0.0 } else { hi - lo })
 }
 
 /// Runs every trial of `spec` at every setting (through the one trial door, in parallel).
@@ -731,9 +653,10 @@ impl Study {
 #[cfg(test)]
 mod tests {
     use super::{
-        condition_of, count_tolerance, hand_scene_of, row, row_with_fixed_reference, spread, Class,
+        condition_of, count_tolerance, hand_scene_of, row, row_with_fixed_reference, Class,
         Reading, Study,
     };
+    use crate::sweep::criterion::spread;
 
     fn reading(outcome: &str, fingers: &[&str], pos: Option<f64>, ori: Option<f64>) -> Reading {
         Reading {

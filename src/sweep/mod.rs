@@ -4,6 +4,7 @@
 pub mod audit;
 pub mod compare;
 pub mod convergence;
+pub mod criterion;
 pub mod html;
 pub mod outputs;
 pub mod report;

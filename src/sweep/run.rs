@@ -241,7 +241,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
                     let o =
                         crate::trial::run_against(&models, t, &ph, reference_of(&refs, t, &ph)?)?;
                     let half = TrialRecord::of(&o, &meta.config_hash);
-                    rec.half_timestep = Some(super::convergence::half_timestep(&rec, &half));
+                    rec.half_timestep = Some(super::criterion::half_timestep(&rec, &half));
                 }
                 if !rec.status.is_ok() {
                     let n = failed_now.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
