@@ -392,6 +392,11 @@ pub struct RunArgs {
     /// Print the trial as JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Run the trial again at half the timestep and say whether its result survives (same
+    /// outcome, fingers in contact and VF counts, VF errors within 3 mm / 5°: SPEC §3, the
+    /// sweep's `timestep_check`). Robot hands only.
+    #[arg(long, conflicts_with = "json")]
+    pub check_timestep: bool,
 }
 
 /// Arguments of `sweep`.

@@ -763,3 +763,51 @@ fn audit_names_each_violation_and_fails_on_it() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("trials"), "{err}");
 }
+
+/// `run --check-timestep` runs the trial again at dt/2 (what that run gives on its own) and says
+/// whether the result survives; the human hand, which has no reference to be scored against, is
+/// refused.
+#[test]
+fn run_checks_a_trial_at_half_the_timestep() {
+    let base: Vec<&str> = "run --scene scenes/pinch.json --hand barrett --no-hold"
+        .split(' ')
+        .collect();
+    let with = |extra: &[&str]| {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let (code, out, err) = graspmap(&args);
+        assert_eq!(code, 0, "{out}{err}");
+        out
+    };
+    // 0.002 s halves exactly to the f32 0.001 s.
+    let checked = with(&["--param", "dt=0.002", "--check-timestep"]);
+    let verdict = |text: &str| -> String {
+        text.lines()
+            .find_map(|l| l.strip_prefix("timestep check: "))
+            .unwrap_or_else(|| panic!("{text}"))
+            .to_string()
+    };
+    let line = verdict(&checked);
+    // What the check found at dt/2 is what the trial gives when run at dt/2 itself.
+    let half = verdict(&with(&["--param", "dt=0.001", "--check-timestep"]));
+    let at_half = line.split(" at dt, ").nth(1).unwrap();
+    let at_dt_of_half = half.split(" at dt, ").next().unwrap();
+    assert!(
+        at_half.starts_with(&format!("{at_dt_of_half} at dt/2")),
+        "{line}\n{half}"
+    );
+    assert!(line.contains(" mm / "), "{line}");
+    assert!(
+        line.ends_with("-> survives (the result counts)")
+            || line.ends_with("-> does not survive (unresolved: a table would leave it out)"),
+        "{line}"
+    );
+    let human: Vec<&str> = "run --scene scenes/pinch.json --hand human --check-timestep"
+        .split(' ')
+        .collect();
+    let (code, _, err) = graspmap(&human);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--check-timestep") && err.contains("human"),
+        "{err}"
+    );
+}

@@ -10,7 +10,7 @@ use crate::model::models::HUMAN;
 use crate::model::{HandModel, Models, ObjectModel};
 use crate::sim::demo::{run_close, CloseResult, Placement};
 use crate::sim::SimParams;
-use crate::trial::{Params, Status, TrialOutcome};
+use crate::trial::{Params, Status, TrialOutcome, TrialRecord};
 use std::path::{Path, PathBuf};
 
 /// Loads the table for a close demo: explicit, else `table.urdf` beside the object.
@@ -178,6 +178,12 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     let params = Params::default()
         .with_flags(&super::param_flags(&a.params)?)
         .map_err(Error::Usage)?;
+    if a.check_timestep && hand == HUMAN {
+        return Err(Error::Usage(
+            "--check-timestep compares a robot trial with its human reference; the human hand has none"
+                .into(),
+        ));
+    }
     let o = crate::trial::run(&models, &spec, &params)?;
     let Some(trial) = &o.trial else {
         let why = match &o.status {
@@ -201,7 +207,30 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
     } else {
         print!("{}", o.describe());
     }
+    if a.check_timestep {
+        let mut half = params;
+        half.sim.dt /= 2.0;
+        let oh = crate::trial::run(&models, &spec, &half)?;
+        let (rm, rh) = (TrialRecord::of(&o, ""), TrialRecord::of(&oh, ""));
+        println!(
+            "{}",
+            timestep_verdict(&rm, &crate::sweep::criterion::half_timestep(&rm, &rh))
+        );
+    }
     Ok(trial.flags.blow_up as i32)
+}
+
+/// One line: what the trial came to at dt and at dt/2, and whether the result survives.
+fn timestep_verdict(r: &TrialRecord, h: &crate::trial::HalfTimestep) -> String {
+    format!(
+        "timestep check: {} -> {}",
+        crate::sweep::criterion::both_settings(r, h, 3),
+        if h.survives {
+            "survives (the result counts)"
+        } else {
+            "does not survive (unresolved: a table would leave it out)"
+        }
+    )
 }
 
 /// `sweep [SPEC]`: exit 1 if a trial failed.

@@ -230,32 +230,13 @@ fn unresolved(r: &TrialRecord) -> Option<(f64, String)> {
     if h.survives {
         return None;
     }
-    let err = |p: Option<f64>, o: Option<f64>| match (p, o) {
-        (Some(p), Some(o)) => format!(" {p:.1} mm / {o:.1}°"),
-        _ => String::new(),
-    };
     let d = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (Some(a), Some(b)) => (a - b).abs(),
         _ => f64::INFINITY,
     };
     let bad = d(r.position_error_mm, h.position_error_mm)
         .max(d(r.orientation_error_deg, h.orientation_error_deg));
-    Some((
-        bad,
-        format!(
-            "{} {} {}/{}{} at dt, {} {} {}/{}{} at dt/2",
-            r.outcome,
-            r.fingers.join("+"),
-            r.robot_vfs,
-            r.human_vfs,
-            err(r.position_error_mm, r.orientation_error_deg),
-            h.outcome,
-            h.fingers.join("+"),
-            h.vfs.0,
-            h.vfs.1,
-            err(h.position_error_mm, h.orientation_error_deg)
-        ),
-    ))
+    Some((bad, super::criterion::both_settings(r, h, 1)))
 }
 
 /// [`audit`] with the arm's limits of `spec` (its parameters and each trial's grid values).

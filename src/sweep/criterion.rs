@@ -84,3 +84,25 @@ pub fn half_timestep(main: &TrialRecord, half: &TrialRecord) -> crate::trial::Ha
         survives: both_ok && verdict(&[Reading::of(main), Reading::of(half)]).0,
     }
 }
+
+/// Both settings of a checked trial in one phrase — `held f1+f2+f3+palm 2/2 23.5 mm / 31.1° at
+/// dt, held f1+f2+f3+palm 2/2 30.5 mm / 30.2° at dt/2` — VF errors to `decimals` places.
+pub fn both_settings(r: &TrialRecord, h: &crate::trial::HalfTimestep, decimals: usize) -> String {
+    let err = |p: Option<f64>, o: Option<f64>| match (p, o) {
+        (Some(p), Some(o)) => format!(" {p:.decimals$} mm / {o:.decimals$}°"),
+        _ => String::new(),
+    };
+    format!(
+        "{} {} {}/{}{} at dt, {} {} {}/{}{} at dt/2",
+        r.outcome,
+        r.fingers.join("+"),
+        r.robot_vfs,
+        r.human_vfs,
+        err(r.position_error_mm, r.orientation_error_deg),
+        h.outcome,
+        h.fingers.join("+"),
+        h.vfs.0,
+        h.vfs.1,
+        err(h.position_error_mm, h.orientation_error_deg)
+    )
+}
