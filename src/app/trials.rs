@@ -208,9 +208,7 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
         print!("{}", o.describe());
     }
     if a.check_timestep {
-        let mut half = params;
-        half.sim.dt /= 2.0;
-        let oh = crate::trial::run(&models, &spec, &half)?;
+        let oh = crate::trial::run(&models, &spec, &params.at_half_timestep())?;
         let (rm, rh) = (TrialRecord::of(&o, ""), TrialRecord::of(&oh, ""));
         println!(
             "{}",

@@ -46,8 +46,7 @@ pub struct Setting {
 
 /// The settings: the given parameters, dt/2, dt/4, and 2× solver iterations.
 pub fn settings(base: Params) -> Vec<Setting> {
-    let mut half = base;
-    half.sim.dt /= 2.0;
+    let half = base.at_half_timestep();
     let mut quarter = base;
     quarter.sim.dt /= 4.0;
     let mut iters = base;

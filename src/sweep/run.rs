@@ -225,7 +225,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         // The references of both settings when every trial is checked at half the timestep.
         let mut ref_jobs = todo.clone();
         if check {
-            ref_jobs.extend(todo.iter().map(|(t, p)| (t.clone(), half_timestep(p))));
+            ref_jobs.extend(todo.iter().map(|(t, p)| (t.clone(), p.at_half_timestep())));
         }
         let refs = match references(&models, &ref_jobs) {
             Ok(r) => r,
@@ -237,7 +237,7 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
                 let mut rec =
                     run_and_record(&models, t, p, reference_of(&refs, t, p)?, logs, &meta)?;
                 if check && rec.status.is_ok() {
-                    let ph = half_timestep(p);
+                    let ph = p.at_half_timestep();
                     let o =
                         crate::trial::run_against(&models, t, &ph, reference_of(&refs, t, &ph)?)?;
                     let half = TrialRecord::of(&o, &meta.config_hash);
@@ -287,13 +287,6 @@ pub fn run_sweep(cfg: &SweepConfig) -> Result<SweepOutcome> {
         skipped,
         failed,
     })
-}
-
-/// `p` at half its timestep (the same trial otherwise).
-fn half_timestep(p: &Params) -> Params {
-    let mut h = *p;
-    h.sim.dt /= 2.0;
-    h
 }
 
 /// One trial through the door, its log (when `logs_dir` is given) and its record.

@@ -42,6 +42,13 @@ fn set_field<T: Serialize + serde::de::DeserializeOwned>(
 }
 
 impl Params {
+    /// The same parameters at half the timestep (SPEC §3's check; the convergence study's dt/2).
+    pub fn at_half_timestep(&self) -> Params {
+        let mut h = *self;
+        h.sim.dt /= 2.0;
+        h
+    }
+
     /// Every parameter name (simulation fields, then controller fields), sorted within each.
     pub fn names() -> Vec<String> {
         let mut v = fields(&SimParams::default());
