@@ -220,9 +220,12 @@ struct Prepared {
     contacts: Vec<Vec<(V3, V3)>>, // (position, unit normal)
 }
 
+/// One real finger while preparing: name, summed force, (position, unit normal) per contact.
+type FingerRow = (String, V3, Vec<(V3, V3)>);
+
 fn prepare(set: &ContactSet) -> Result<Prepared, VfError> {
     let mut seen = std::collections::BTreeSet::new();
-    let mut rows: Vec<(String, V3, Vec<(V3, V3)>)> = Vec::new();
+    let mut rows: Vec<FingerRow> = Vec::new();
     let mut ignored = Vec::new();
     for fc in &set.fingers {
         if !seen.insert(fc.finger.clone()) {
@@ -288,14 +291,19 @@ fn prepare(set: &ContactSet) -> Result<Prepared, VfError> {
 pub fn decompose(set: &ContactSet) -> Result<VfDecomposition, VfError> {
     let p = prepare(set)?;
     let n = p.names.len();
-    let mut m = vec![vec![1.0; n]; n];
-    for i in 0..n {
-        for j in 0..n {
-            if i != j {
-                m[i][j] = coupling(p.forces[i], p.forces[j]);
-            }
-        }
-    }
+    let m: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    if i != j {
+                        coupling(p.forces[i], p.forces[j])
+                    } else {
+                        1.0
+                    }
+                })
+                .collect()
+        })
+        .collect();
     // Search in log space (sums, no powf per partition): ln C_eff = (Σ_k ln C_k − ln N!)/N,
     // ln C_k = Σ_pairs ln m / C(F,2). ln 0 = −∞ orders correctly.
     let ln_m: Vec<Vec<f64>> = m
@@ -445,6 +453,9 @@ pub fn min_cost_assignment(cost: &[Vec<f64>]) -> Vec<(usize, usize)> {
     let mut best = (f64::INFINITY, Vec::new());
     let mut used = vec![false; c];
     let mut cur = Vec::with_capacity(r);
+    // Branch and bound over the assignment; its state is passed explicitly (no closure
+    // recursion), hence the long argument list.
+    #[allow(clippy::too_many_arguments)]
     fn rec(
         i: usize,
         r: usize,

@@ -438,7 +438,7 @@ fn what_if_replay_records_the_change_and_export_works() {
     );
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert!(v[0]["contacts"].as_array().unwrap().len() > 0);
+    assert!(!v[0]["contacts"].as_array().unwrap().is_empty());
     let (code, text, _) = graspmap_in(d, &["inspect", l.to_str().unwrap()]);
     assert_eq!(code, 0);
     assert!(

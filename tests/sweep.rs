@@ -172,7 +172,9 @@ fn shards_merged_equal_a_single_run() {
         assert_eq!(o.planned, 3);
     }
     // Merging one shard alone is refused: trials are missing.
-    let e = merge(&[s1.clone()], &merged).unwrap_err().to_string();
+    let e = merge(std::slice::from_ref(&s1), &merged)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("is in no shard"), "{e}");
     merge(&[s1, s2], &merged).unwrap();
     assert_eq!(outputs(&single), outputs(&merged));

@@ -108,8 +108,8 @@ fn lsh_returns_the_exact_neighbours_for_most_queries() {
         .collect();
     let mut db = Vec::new();
     for i in 0..1800 {
-        for k in 0..dim {
-            db.push(centres[i % 6][k] + r() * 0.6);
+        for c in &centres[i % 6] {
+            db.push(c + r() * 0.6);
         }
     }
     let lsh = Lsh::build(&db, dim, 12, 10, 1);
