@@ -290,6 +290,13 @@ pub enum Command {
         /// Worker threads: 0 = one per core; more than the cores is capped to them.
         #[arg(long, default_value_t = 0)]
         threads: usize,
+        /// Study only this hand of the spec (repeatable), e.g. to score a placement in a copy of
+        /// hands/ (--hands-dir) on its own trials.
+        #[arg(long = "hand", value_name = "HAND")]
+        only_hands: Vec<String>,
+        /// Study only this scene of the spec (repeatable).
+        #[arg(long = "scene", value_name = "SCENE")]
+        only_scenes: Vec<String>,
     },
     /// Physical-faithfulness audit of a finished sweep (DIR/trials/): perfect data held, no
     /// hand–fixture force above the arm's limit, no penetration > 2 mm, object moved < 10 mm

@@ -552,6 +552,67 @@ fn converge_writes_the_study_as_json() {
         .contains("By hand × scene"));
 }
 
+/// `converge --hand/--scene` studies a part of a spec: the same rows as a spec written with only
+/// that hand and scene; a name the spec lacks is a usage error that writes nothing.
+#[test]
+fn converge_studies_the_hands_and_scenes_it_is_given() {
+    let d = setup("cli_converge_only");
+    let both = write(
+        &d,
+        "both.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett", "karlsruhe"],
+            "scenes": ["pinch", "power_sphere"], "rho_m": [], "hold_test": false}"#,
+    );
+    let one = write(
+        &d,
+        "one.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett"], "scenes": ["pinch"],
+            "rho_m": [], "hold_test": false}"#,
+    );
+    let (a, b) = (d.join("a.json"), d.join("b.json"));
+    let (code, _, err) = graspmap(&[
+        "converge",
+        both.to_str().unwrap(),
+        "--hand",
+        "barrett",
+        "--scene",
+        "pinch",
+        "--json",
+        a.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    let (code_one, _, err) = graspmap(&[
+        "converge",
+        one.to_str().unwrap(),
+        "--json",
+        b.to_str().unwrap(),
+    ]);
+    assert_eq!(code, code_one, "{err}");
+    let rows = |p: &std::path::Path| {
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+        (v["study"]["rows"].clone(), v["hand_scenes"].clone())
+    };
+    let (ra, ga) = rows(&a);
+    assert_eq!(ra.as_array().unwrap().len(), 1);
+    assert_eq!(ra[0]["id"], "barrett/pinch/none/r0");
+    assert_eq!((ra, ga), rows(&b));
+    let c = d.join("c.json");
+    let (code, _, err) = graspmap(&[
+        "converge",
+        both.to_str().unwrap(),
+        "--scene",
+        "precision_disc",
+        "--json",
+        c.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--scene precision_disc") && err.contains("pinch, power_sphere"),
+        "{err}"
+    );
+    assert!(!c.exists());
+}
+
 #[test]
 fn data_folders_are_found_from_any_working_directory() {
     // From a directory without hands/ or scenes/, the binary finds the checkout it was built

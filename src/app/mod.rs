@@ -137,12 +137,15 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             json,
             scenes_dir,
             threads,
+            only_hands,
+            only_scenes,
         } => trials::converge(
             hands,
             spec.as_deref(),
             [out.as_deref(), json.as_deref()],
             scenes_dir,
             *threads,
+            [only_hands, only_scenes],
         ),
         Command::Bench {
             objects_dir,

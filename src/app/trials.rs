@@ -298,12 +298,35 @@ pub(super) fn merge(shards: &[PathBuf], out: &Path) -> Result<i32> {
 }
 
 /// `converge [SPEC]`: exit 1 unless every trial converged.
+/// Keeps only `only` of a spec's `names` (all of them when `only` is empty); a name the spec
+/// does not have is a usage error that lists the ones it has.
+fn restrict(
+    names: &mut Vec<String>,
+    only: &[String],
+    flag: &str,
+    what: &str,
+    spec: &str,
+) -> Result<()> {
+    if let Some(n) = only.iter().find(|n| !names.contains(n)) {
+        return Err(Error::Usage(format!(
+            "{flag} {n}: sweep '{spec}' has no such {} (its {what}: {})",
+            &what[..what.len() - 1],
+            names.join(", ")
+        )));
+    }
+    if !only.is_empty() {
+        names.retain(|n| only.contains(n));
+    }
+    Ok(())
+}
+
 pub(super) fn converge(
     hands_dir: &Path,
     spec: Option<&Path>,
     [out, json]: [Option<&Path>; 2],
     scenes_dir: &Path,
     threads: usize,
+    [only_hands, only_scenes]: [&[String]; 2],
 ) -> Result<i32> {
     if let (Some(o), Some(j)) = (out, json) {
         if crate::error::resolved_path(o) == crate::error::resolved_path(j) {
@@ -321,10 +344,18 @@ pub(super) fn converge(
             crate::error::refuse_input_as_output("--json", j, p, "the sweep spec")?;
         }
     }
-    let spec = match spec {
+    let mut spec = match spec {
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
     };
+    restrict(&mut spec.hands, only_hands, "--hand", "hands", &spec.name)?;
+    restrict(
+        &mut spec.scenes,
+        only_scenes,
+        "--scene",
+        "scenes",
+        &spec.name,
+    )?;
     if spec.repeats > 1 && spec.repeat_jitter.is_none() {
         eprintln!(
             "warning: '{}' repeats every condition {} times without repeat_jitter: the runs are copies, so each ensemble counts one run {} times",
