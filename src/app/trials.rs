@@ -297,20 +297,18 @@ pub(super) fn merge(shards: &[PathBuf], out: &Path) -> Result<i32> {
     Ok(0)
 }
 
-/// `converge [SPEC]`: exit 1 unless every trial converged.
 /// Keeps only `only` of a spec's `names` (all of them when `only` is empty); a name the spec
 /// does not have is a usage error that lists the ones it has.
 fn restrict(
     names: &mut Vec<String>,
     only: &[String],
     flag: &str,
-    what: &str,
+    noun: &str,
     spec: &str,
 ) -> Result<()> {
     if let Some(n) = only.iter().find(|n| !names.contains(n)) {
         return Err(Error::Usage(format!(
-            "{flag} {n}: sweep '{spec}' has no such {} (its {what}: {})",
-            &what[..what.len() - 1],
+            "{flag} {n}: sweep '{spec}' has no such {noun} (its {noun}s: {})",
             names.join(", ")
         )));
     }
@@ -320,6 +318,7 @@ fn restrict(
     Ok(())
 }
 
+/// `converge [SPEC]`: exit 1 unless every trial converged.
 pub(super) fn converge(
     hands_dir: &Path,
     spec: Option<&Path>,
@@ -348,12 +347,12 @@ pub(super) fn converge(
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
     };
-    restrict(&mut spec.hands, only_hands, "--hand", "hands", &spec.name)?;
+    restrict(&mut spec.hands, only_hands, "--hand", "hand", &spec.name)?;
     restrict(
         &mut spec.scenes,
         only_scenes,
         "--scene",
-        "scenes",
+        "scene",
         &spec.name,
     )?;
     if spec.repeats > 1 && spec.repeat_jitter.is_none() {
