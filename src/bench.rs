@@ -47,6 +47,19 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// What a hand's step cost grows with (docs/performance.md): its multibody DoF (the root's 6 and
+/// one per moving joint) and its colliders.
+pub fn hand_size(hand: &HandModel) -> (usize, usize) {
+    let t = &hand.tree;
+    let joints = t
+        .joints
+        .iter()
+        .filter(|j| !matches!(j.kind, crate::model::urdf::JointKind::Fixed))
+        .count();
+    let colliders = t.links.iter().map(|l| l.collisions.len()).sum();
+    (6 + joints, colliders)
+}
+
 /// Times `f` in `batches` batches of `per_batch` calls after a warm-up; returns seconds per call.
 pub fn time_per_call(batches: usize, per_batch: usize, mut f: impl FnMut()) -> f64 {
     for _ in 0..per_batch.max(1) {
@@ -124,17 +137,28 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
     let hands = ["barrett".to_string(), "karlsruhe".to_string()];
     let scenes = ["large_diameter".to_string(), "pinch".to_string()];
     let models = Models::load(hands_dir, &scenes_dir, &hands, &scenes)?;
+    // The human references, timed once per scene (a sweep makes one per scene and setting) and
+    // shared by both hands' trials below.
+    let mut refs = Vec::with_capacity(scenes.len());
+    for sc in &scenes {
+        let mut r = None;
+        let per = time_per_call(2, 1, || {
+            r = Some(crate::trial::reference(&models, sc, params))
+        });
+        let r = r.expect("ran")?;
+        let (dof, colliders) = hand_size(&models.human);
+        println!("human reference: {sc}: {:.1} ms ({} steps; {dof} DoF, {colliders} colliders, {} contacts at the end of closing) (target < 40 ms)", per * 1e3, r.trial.steps, r.trial.contacts.len());
+        refs.push(Ok(std::sync::Arc::new(r)));
+    }
     for h in &hands {
-        for sc in &scenes {
+        for (sc, r) in scenes.iter().zip(&refs) {
             let spec = TrialSpec::single(h, sc, ObjectError::NONE, 0, true);
-            let r: SharedReference = crate::trial::reference(&models, sc, params)
-                .map(std::sync::Arc::new)
-                .map_err(|e| e.to_string());
+            let r: &SharedReference = r;
             let mut out = None;
             let mut clock = crate::sim::PhaseClock::default();
             let mut timed = 0u32;
             let per = time_per_call(5, 2, || {
-                let o = crate::trial::run_against(&models, &spec, params, &r);
+                let o = crate::trial::run_against(&models, &spec, params, r);
                 if let Ok(Some(c)) = o.as_ref().map(|o| o.clock.as_ref()) {
                     clock.add(c);
                     timed += 1;
@@ -145,7 +169,9 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
             let steps = o.trial.as_ref().map(|t| t.steps).unwrap_or(0);
             // Issue «Speed»: 20 ms per Barrett trial, 40 ms per Karlsruhe trial.
             let target_ms = if h == "barrett" { 20 } else { 40 };
-            println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps), {:.0} steps/s, {:.1} trials/s (target < {target_ms} ms for {h})", per * 1e3, steps as f64 / per, 1.0 / per);
+            let (dof, colliders) = hand_size(models.hand(h)?);
+            let contacts = o.trial.as_ref().map(|t| t.contacts.len()).unwrap_or(0);
+            println!("trial: {h} {sc}: {:.1} ms per trial ({steps} steps; {dof} DoF, {colliders} colliders, {contacts} contacts at the end of closing), {:.0} steps/s, {:.1} trials/s (target < {target_ms} ms for {h})", per * 1e3, steps as f64 / per, 1.0 / per);
             let runs = f64::from(timed.max(1));
             let phases: Vec<String> = crate::sim::Phase::ALL
                 .iter()

@@ -2,7 +2,7 @@
 //! the Barrett wrap touches the large cylinder with all three fingers, and its TorqueSwitch
 //! breakaway is visible (proximal holds, distal keeps closing); links of different fingers
 //! collide instead of passing through each other; a contact's force is the impulse the solver
-//! applied in that step.
+//! applied in that step; the hand size `graspmap bench` prints is the multibody Rapier builds.
 use super::util::*;
 use graspmap::math::{Pose, Vec3};
 use graspmap::model::ObjectModel;
@@ -964,4 +964,42 @@ fn a_contact_force_is_an_impulse_the_solver_applied_in_that_step() {
         "a point {:.2} mm from the can was read as pushing it",
         worst * 1e3
     );
+}
+
+#[test]
+fn the_hand_size_bench_prints_is_the_multibody_rapier_builds() {
+    // `graspmap bench` reports each hand's DoF and colliders from its URDF; they must be what
+    // the physics carries, or the cost-versus-size table in docs/performance.md is wrong.
+    use graspmap::sim::world::ColliderTag;
+    for (name, pre) in [
+        ("barrett", "wrap"),
+        ("karlsruhe", "power"),
+        ("human", "large_diameter"),
+    ] {
+        let hand = load_hand(name);
+        let w = in_free_space(
+            &hand,
+            hand.preshape(pre).unwrap(),
+            Pose::from_translation(Vec3::new(0.0, 0.0, 0.5)),
+            &SimParams::default(),
+        );
+        let dof: Vec<usize> =
+            w.pw.multibody_joints
+                .iter()
+                .map(|(_, _, mb, _)| mb.ndofs())
+                .collect();
+        let colliders = w
+            .pw
+            .colliders
+            .iter()
+            .filter(|(_, c)| matches!(ColliderTag::decode(c.user_data), Some(ColliderTag::Hand(_))))
+            .count();
+        let printed = graspmap::bench::hand_size(&hand);
+        assert!(
+            !dof.is_empty() && dof.iter().all(|&d| d == printed.0),
+            "{name}: multibody DoF {dof:?}, bench says {}",
+            printed.0
+        );
+        assert_eq!(colliders, printed.1, "{name}: hand colliders");
+    }
 }
