@@ -139,7 +139,7 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
     let models = Models::load(hands_dir, &scenes_dir, &hands, &scenes)?;
     // The human references, timed once per scene (a sweep makes one per scene and setting) and
     // shared by both hands' trials below.
-    let mut refs = Vec::with_capacity(scenes.len());
+    let mut refs: Vec<SharedReference> = Vec::with_capacity(scenes.len());
     for sc in &scenes {
         let mut r = None;
         let per = time_per_call(2, 1, || {
@@ -153,7 +153,6 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
     for h in &hands {
         for (sc, r) in scenes.iter().zip(&refs) {
             let spec = TrialSpec::single(h, sc, ObjectError::NONE, 0, true);
-            let r: &SharedReference = r;
             let mut out = None;
             let mut clock = crate::sim::PhaseClock::default();
             let mut timed = 0u32;
