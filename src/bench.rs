@@ -51,11 +51,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// one per moving joint) and its colliders.
 pub fn hand_size(hand: &HandModel) -> (usize, usize) {
     let t = &hand.tree;
-    let joints = t
-        .joints
-        .iter()
-        .filter(|j| !matches!(j.kind, crate::model::urdf::JointKind::Fixed))
-        .count();
+    let joints = t.joints.iter().filter(|j| j.is_movable()).count();
     let colliders = t.links.iter().map(|l| l.collisions.len()).sum();
     (6 + joints, colliders)
 }
@@ -140,13 +136,13 @@ pub fn run(hands_dir: &Path, objects_dir: &Path, params: &Params) -> Result<()> 
     // The human references, timed once per scene (a sweep makes one per scene and setting) and
     // shared by both hands' trials below.
     let mut refs: Vec<SharedReference> = Vec::with_capacity(scenes.len());
+    let (dof, colliders) = hand_size(&models.human);
     for sc in &scenes {
         let mut r = None;
         let per = time_per_call(2, 1, || {
             r = Some(crate::trial::reference(&models, sc, params))
         });
         let r = r.expect("ran")?;
-        let (dof, colliders) = hand_size(&models.human);
         println!("human reference: {sc}: {:.1} ms ({} steps; {dof} DoF, {colliders} colliders, {} contacts at the end of closing) (target < 40 ms)", per * 1e3, r.trial.steps, r.trial.contacts.len());
         refs.push(Ok(std::sync::Arc::new(r)));
     }

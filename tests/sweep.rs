@@ -454,34 +454,27 @@ fn every_shipped_sweep_loads_and_expands() {
     assert_eq!(e.trials().len(), 84 * 5);
 }
 
-/// SPEC §3: a result counts only if it survives halving the timestep. With `timestep_check`
-/// every trial is run again at dt/2; its record keeps what that run came to (the same as running
-/// the trial at dt/2 on its own), whether it survived, and the tables average only survivors.
 /// SPEC §3 for the published experiment's perfect-data trials: each of the 12 holds and its
 /// result survives halving the timestep (the audit's perfect-data row; Barrett Precision
 /// Disc's F1 missed the lid's rim at dt only when it closed to 1.38 rad).
 #[test]
 fn every_perfect_data_result_survives_half_the_timestep() {
-    use graspmap::trial::TrialRecord;
     let d = setup("perfect_data_checked");
     let mut spec = SweepSpec::default_spec();
     spec.rho_m.clear();
     spec.name = "perfect_data_checked".into();
     assert!(spec.timestep_check && spec.include_no_error);
     run_sweep(&cfg(spec.clone(), d.clone(), 2, false)).unwrap();
-    let trials = spec.trials();
-    assert_eq!(trials.len(), 12);
+    let records = graspmap::sweep::compare::read_records(&d).unwrap();
+    assert_eq!(records.len(), 12);
+    assert_eq!(records.len(), spec.trials().len());
     let mut bad = vec![];
-    for t in &trials {
-        let p = d
-            .join("trials")
-            .join(format!("{}.json", TrialRecord::file_stem(&t.id)));
-        let r: TrialRecord = serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap();
+    for r in &records {
         let h = r.half_timestep.as_ref().unwrap();
         if !(h.survives && r.held == Some(true)) {
             bad.push(format!(
                 "{}: {:?} {:?} {:?} at dt, {:?} {:?} {:?} at dt/2",
-                t.id,
+                r.plan.id,
                 r.outcome,
                 r.fingers,
                 r.position_error_mm,
@@ -494,6 +487,9 @@ fn every_perfect_data_result_survives_half_the_timestep() {
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
+/// SPEC §3: a result counts only if it survives halving the timestep. With `timestep_check`
+/// every trial is run again at dt/2; its record keeps what that run came to (the same as running
+/// the trial at dt/2 on its own), whether it survived, and the tables average only survivors.
 #[test]
 fn a_checked_sweep_averages_only_the_results_that_survive_half_the_timestep() {
     use graspmap::trial::{Params, TrialRecord};
