@@ -84,8 +84,8 @@ fn human_fk_matches_buchholz_at_190mm() {
     let h = load_hand("human");
     assert_eq!(
         h.tree.joints.iter().filter(|j| j.is_movable()).count(),
-        20,
-        "20 joints"
+        22,
+        "22 joints (the thumb's CMC has two axes besides its opposition)"
     );
     for (f, p, m) in [
         ("index", 0.265, 0.143),
@@ -100,6 +100,19 @@ fn human_fk_matches_buchholz_at_190mm() {
         assert_close(d.segments_m[2], m * l, MM, f);
     }
     let d = dims("human", "thumb");
-    assert_close(d.segments_m[0], 0.251 * l, MM, "thumb metacarpal");
-    assert_close(d.segments_m[2], 0.196 * l, MM, "thumb proximal");
+    // The CMC's flexion-adduction, palmar abduction and opposition axes meet at the CMC.
+    assert_close(
+        d.segments_m[0],
+        0.0,
+        MM,
+        "CMC flexion-adduction/abduction share the CMC",
+    );
+    assert_close(
+        d.segments_m[1],
+        0.0,
+        MM,
+        "CMC abduction/opposition share the CMC",
+    );
+    assert_close(d.segments_m[2], 0.251 * l, MM, "thumb metacarpal");
+    assert_close(d.segments_m[4], 0.196 * l, MM, "thumb proximal");
 }

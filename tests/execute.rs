@@ -138,9 +138,10 @@ fn karlsruhe_perfect_data_every_grasp() {
 
 /// Issue «Physically faithful grasps»: the human references touch with the parts the seed's
 /// photo-tagged grasps name (hands/human/references.json: palm and proximal and distal
-/// phalanges for Large Diameter, thumb and index pads at ≥ 2 N for Pinch, no palm for
+/// phalanges for Large Diameter, the thumb resting on the wrapped index or middle finger for
+/// Small Diameter, thumb and index pads at ≥ 2 N for Pinch, no palm for
 /// Precision Disc, …), do not shove their object, and keep their links' fingers and VF count
-/// when the timestep is halved, their VFs within 1.5 mm / 3°.
+/// when the timestep is halved, their VFs within 2.5 mm / 3°.
 #[test]
 fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
     let human = load_hand("human");
@@ -185,6 +186,16 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
                 "{s}: starts {:.2} mm inside",
                 t.physics.start_penetration_m * 1e3
             );
+            if !r.hand_contacts.is_empty() {
+                // The hand–hand requirement is what fails when the thumb does not reach the
+                // fingers (Small Diameter before the thumb's CMC had two axes).
+                let mut apart = t.clone();
+                apart.physics.self_contacts.clear();
+                assert!(
+                    !r.unmet(&apart).violations.is_empty(),
+                    "{s}: a reference without hand–hand contacts meets its hand_contacts"
+                );
+            }
             let dec = graspmap::vf::decompose(&t.contact_set).unwrap();
             classes.push((t.fingers_in_contact(), dec.vfs.len()));
             decs.push(dec);
@@ -205,14 +216,17 @@ fn human_references_touch_with_the_parts_the_grasp_names_at_dt_and_half() {
         // Its VFs stay within the convergence study's 3 mm / 5° when dt is halved — all six
         // since the human joints are damped like the robots' (at 0.1 Power Sphere moved 5.3°
         // and Precision Disc, its thumb on the lid's edge, 13.8°: docs/convergence.md, "Joint
-        // damping"); measured ≤ 0.8 mm / 1.6° at dt/4, so 1.5 mm / 3° here.
+        // damping"); measured ≤ 0.8 mm / 1.6° at dt/4 then, so 1.5 mm / 3° here until the
+        // thumb's CMC got its two axes (2026-12-18: two more DoFs in the multibody; Precision
+        // Disc moves 1.7 mm at dt/2 and at most 1.8 mm / 2.1° over tune_human's eight settings,
+        // its neighbours 2 mm away lose the thumb or turn 14–25°), so 2.5 mm / 3°.
         let c = graspmap::vf::compare(&decs[1], &decs[0]);
         let (p, o) = (
             c.position_error_mm.unwrap(),
             c.orientation_error_deg.unwrap(),
         );
         assert!(
-            p < 1.5 && o < 3.0,
+            p < 2.5 && o < 3.0,
             "{s}: VFs move {p:.1} mm / {o:.1}° at dt/2"
         );
     }
@@ -407,14 +421,47 @@ fn contact_sets_are_taken_in_the_object_frame_at_the_end_of_closing() {
             from_world.push([0, 1, 2].map(|i| 0.5 * (a[i] + b[i])));
         }
     }
+    // A patch also spans the link's manifold points within 1 mm of the object that carry no
+    // load this step (`trial::EXTENT_M`), which the trial does not list; such a patch's centre
+    // lies on the can's side in the end-of-closing frame (66 mm can, radius 33 mm, all of this
+    // grasp's patches are on its side) — in the frame before closing it would not: the can
+    // moved.
+    let off_side = |p: &[f64; 3]| ((p[0] * p[0] + p[1] * p[1]).sqrt() - 0.033).abs();
     for p in &in_object {
+        let a_midpoint = from_world
+            .iter()
+            .any(|q| (0..3).all(|i| (p[i] - q[i]).abs() < 1e-5));
         assert!(
-            from_world
-                .iter()
-                .any(|q| (0..3).all(|i| (p[i] - q[i]).abs() < 1e-5)),
+            a_midpoint || off_side(p) < 1e-3,
             "{p:?} is not a contact in the object frame at the end of closing"
         );
     }
+    let before = t.true_object_pose;
+    let world_t_before = graspmap::math::Pose::from_parts(
+        graspmap::math::vec3(before.xyz),
+        graspmap::math::Quat::from_xyzw(
+            before.xyzw[0],
+            before.xyzw[1],
+            before.xyzw[2],
+            before.xyzw[3],
+        ),
+    );
+    let worst_before = in_object
+        .iter()
+        .map(|p| {
+            let w = world_t_object.transform_point(graspmap::math::Vec3::new(
+                p[0] as f32,
+                p[1] as f32,
+                p[2] as f32,
+            ));
+            let q = world_t_before.inverse_transform_point(w);
+            off_side(&[q.x as f64, q.y as f64, q.z as f64])
+        })
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst_before > 2e-3,
+        "in the frame before closing the patches would also lie on the can ({worst_before} m off)"
+    );
     // No two points of one link on one body closer than the merge radius.
     for (i, a) in t.contacts.iter().enumerate() {
         for b in &t.contacts[i + 1..] {

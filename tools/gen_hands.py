@@ -266,8 +266,8 @@ Masses: palm 0.80 kg, digits by length (about 1.3 kg in all, the SVH datasheet f
 
 def human():
     L = 0.190
-    u = Urdf("human_right_hand", f"""Human right hand, 20 joints: per finger MCP abduction + MCP/PIP/DIP flexion (DIP = 2/3 PIP by
-<mimic>, Lin, Wu & Huang 2000), thumb CMC opposition + CMC flexion + MCP + IP. Segment lengths are
+    u = Urdf("human_right_hand", f"""Human right hand, 22 joints: per finger MCP abduction + MCP/PIP/DIP flexion (DIP = 2/3 PIP by
+<mimic>, Lin, Wu & Huang 2000), thumb CMC flexion-adduction + palmar abduction + opposition + CMC flexion + MCP + IP. Segment lengths are
 Buchholz, Armstrong & Goldstein (1992) ratios at hand length L = {L*1000:.0f} mm [hands.md §3.1]:
 index 50.4/27.2/18.4, middle 52.6/32.3/20.5, ring 49.2/31.4/20.3, little 39.1/22.2/17.7, thumb
 metacarpal 47.7, proximal 37.2, distal 30.0 mm. MCP positions along the hand from the metacarpal
@@ -292,8 +292,20 @@ segments (cylinder + spheres). Base frame: origin at the wrist crease, +z toward
                                   (f"{n}_dip", 0, 1.40, 0.5, (f"{n}_pip", 2 / 3))], 0.40,
                      abd=(f"{n}_abd", -abd[n], abd[n], 0.5, None))
     meta, p, d = r["thumb"]
+    # The CMC is a saddle joint with two axes (Hollister et al. 1992): flexion-adduction in the
+    # palm plane, which swings the metacarpal towards the index, and palmar abduction, which lifts
+    # it in front of the palm. Both are 0 in the rest pose (metacarpal leaning 37 deg beyond the
+    # index, in the palm plane); a hammer grip (Small Diameter) needs both to bring the thumb over
+    # the wrapped fingers (hands/human/README.md). Small links carry the axes.
+    CMC_EFFORT = float(os.environ.get("CMC_EFFORT", "2.0"))
+    u.link("thumb_cmc_link", 0.005, [sph(0.005)])
+    u.joint("thumb_cmc_add", "revolute", "base", "thumb_cmc_link", (-0.028, 0.006, 0.018), (0, 0, 0), (0, 1, 0), 0, 0.6, CMC_EFFORT, 1.5,
+            comment="thumb CMC flexion-adduction (in the palm plane, towards the index)")
+    u.link("thumb_base", 0.005, [sph(0.005)])
+    u.joint("thumb_cmc_abd", "revolute", "thumb_cmc_link", "thumb_base", (0, 0, 0), (0, -0.65, 0), (-1, 0, 0), 0, 1.0, CMC_EFFORT, 1.5,
+            comment="thumb CMC palmar abduction (lifts the metacarpal in front of the palm)")
     u.link("thumb_meta", 0.03, capsule_like(0.011, meta * L, tip=False))
-    u.joint("thumb_cmc_opp", "revolute", "base", "thumb_meta", (-0.028, 0.006, 0.018), (0, -0.65, 0), (0, 0, 1), 0, 1.6, 0.6, 1.5,
+    u.joint("thumb_cmc_opp", "revolute", "thumb_base", "thumb_meta", (0, 0, 0), (0, 0, 0), (0, 0, 1), 0, 1.6, 0.6, 1.5,
             comment="thumb CMC opposition (rotation about the metacarpal, turns the flexion plane to the palm front)")
     u.link("thumb_meta2", 0.01, [sph(0.011)])
     u.joint("thumb_cmc_flex", "revolute", "thumb_meta", "thumb_meta2", (0, 0, meta * L), (0, 0, 0), (0, 1, 0), -0.3, 0.9, 0.6, 1.5,

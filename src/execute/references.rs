@@ -1,6 +1,7 @@
 //! What a human reference grasp must touch (`hands/human/references.json`): the seed's
 //! photo-tagged human contacts as checkable data — required link groups, forbidden links, a
-//! least force, and which real fingers are opposed (different VFs) or together (one VF).
+//! least force, which real fingers are opposed (different VFs) or together (one VF), and which
+//! links must rest on each other (the thumb over the wrapped fingers of a hammer grip).
 //! Used by the tests and by `examples/tune_human`, which places the reference palms by it.
 
 use super::trial::Trial;
@@ -30,6 +31,11 @@ pub struct Requirement {
     /// Real-finger pairs that must be in the same VF.
     #[serde(default)]
     pub together: Vec<[String; 2]>,
+    /// Pairs of link groups that must touch each other — some link of the first on some link
+    /// of the second (a hand–hand contact, `Trial::physics.self_contacts`: the pair's peak
+    /// force over the trial), with at least `min_force_n`.
+    #[serde(default)]
+    pub hand_contacts: Vec<[Vec<String>; 2]>,
 }
 
 /// The whole file.
@@ -97,6 +103,24 @@ impl Requirement {
         }
         for c in touching.iter().filter(|c| self.forbid.contains(&c.link)) {
             out.violations.push(format!("{} must not touch", c.link));
+        }
+        for [a, b] in &self.hand_contacts {
+            let f = t
+                .physics
+                .self_contacts
+                .iter()
+                .filter(|(pair, _)| {
+                    pair.split_once('|').is_some_and(|(x, y)| {
+                        let has = |g: &Vec<String>, l: &str| g.iter().any(|n| n == l);
+                        (has(a, x) && has(b, y)) || (has(a, y) && has(b, x))
+                    })
+                })
+                .map(|(_, f)| *f)
+                .fold(0.0f32, f32::max);
+            if !(f > 0.0 && f >= self.min_force_n) {
+                out.violations
+                    .push(format!("one of {a:?} must touch one of {b:?}"));
+            }
         }
         let dec = crate::vf::decompose(&t.contact_set).ok();
         let vf_of = |f: &str| {
