@@ -8,7 +8,7 @@ use graspmap::execute::trial::human_reference_world;
 use graspmap::math::{Pose, Vec3};
 use graspmap::model::urdf::{JointId, LinkId, Shape};
 use graspmap::model::{HandModel, Scene};
-use graspmap::render::raster::{draw, Camera, Picture, RgbImage, Solid};
+use graspmap::render::raster::{draw, Camera, Picture, RgbImage};
 use graspmap::sim::SimParams;
 use std::path::Path;
 
@@ -43,15 +43,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let mut pic = Picture::default();
     let mut add = |shapes: &[Shape], world: Pose, colour: [f32; 3]| {
-        for s in shapes {
-            let (shape, fix) = graspmap::model::urdf::shape_of(&s.geometry);
-            pic.solids.push(Solid {
-                shape,
-                pose: world * s.origin * fix,
-                colour,
-                focus: true,
-            });
-        }
+        graspmap::render::trial::add_shapes(&mut pic, shapes, world, colour, true)
     };
     add(&scene.object.shapes, w.object_pose(), [0.8, 0.7, 0.2]);
     for (li, l) in human.tree.links.iter().enumerate() {

@@ -11,6 +11,19 @@ use crate::model::{HandModel, Models};
 use serde_json::Value;
 use std::collections::BTreeMap;
 
+/// Adds a model's collision shapes (link or object frame) at the world pose `world` to `pic`.
+pub fn add_shapes(pic: &mut Picture, shapes: &[Shape], world: Pose, colour: Colour, focus: bool) {
+    for s in shapes {
+        let (shape, fix) = crate::model::urdf::shape_of(&s.geometry);
+        pic.solids.push(Solid {
+            shape,
+            pose: world * s.origin * fix,
+            colour,
+            focus,
+        });
+    }
+}
+
 /// Colour of the object.
 pub const OBJECT: Colour = [0.95, 0.55, 0.12];
 /// Colour of fixtures (table, stands).
@@ -342,15 +355,7 @@ impl LoggedTrial {
         let poses = self.poses_at(t);
         let mut pic = Picture::default();
         let mut add = |shapes: &[Shape], world: Pose, colour: Colour, focus: bool| {
-            for s in shapes {
-                let (shape, fix) = crate::model::urdf::shape_of(&s.geometry);
-                pic.solids.push(Solid {
-                    shape,
-                    pose: world * s.origin * fix,
-                    colour,
-                    focus,
-                });
-            }
+            add_shapes(&mut pic, shapes, world, colour, focus)
         };
         for (i, (f, p)) in scene.fixtures.iter().enumerate() {
             let p = poses.get(&format!("fixture{i}")).copied().unwrap_or(*p);
