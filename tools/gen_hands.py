@@ -297,7 +297,7 @@ segments (cylinder + spheres). Base frame: origin at the wrist crease, +z toward
     # it in front of the palm. Both are 0 in the rest pose (metacarpal leaning 37 deg beyond the
     # index, in the palm plane); a hammer grip (Small Diameter) needs both to bring the thumb over
     # the wrapped fingers (hands/human/README.md). Small links carry the axes.
-    CMC_EFFORT = float(os.environ.get("CMC_EFFORT", "2.0"))
+    CMC_EFFORT = 2.0  # N.m: a co-contracted thenar holds the thumb's base (hands/human/README.md)
     u.link("thumb_cmc_link", 0.005, [sph(0.005)])
     u.joint("thumb_cmc_add", "revolute", "base", "thumb_cmc_link", (-0.028, 0.006, 0.018), (0, 0, 0), (0, 1, 0), 0, 0.6, CMC_EFFORT, 1.5,
             comment="thumb CMC flexion-adduction (in the palm plane, towards the index)")
