@@ -1003,3 +1003,40 @@ fn the_hand_size_bench_prints_is_the_multibody_rapier_builds() {
         assert_eq!(colliders, printed.1, "{name}: hand colliders");
     }
 }
+
+#[test]
+fn the_start_penetration_is_measured_in_the_preshape_the_hand_is_built_in() {
+    // Rapier moves attached colliders to their bodies only inside a step: a world measured
+    // right after it was built must still see the hand in its open preshape, not at the zero
+    // pose the links were inserted in. The human Large Diameter hand against its can: in the
+    // shipped open preshape it is clear; with the index curled (MCP 1.3, PIP 1.5 rad) the index
+    // lies deep inside the can.
+    let human = load_hand("human");
+    let sc = graspmap::model::Scene::load(&repo().join("scenes/large_diameter.json")).unwrap();
+    let pre = human.preshape("large_diameter").unwrap();
+    let base = sc.world_t_object * sc.object_t_palm * human.base_t_palm().inverse();
+    let build = |q: &[f32]| {
+        SimWorld::build_mounted(
+            &human,
+            base,
+            q,
+            (&sc.object, sc.world_t_object),
+            &sc.fixtures,
+            &SimParams::default(),
+            graspmap::sim::Mount::Rigid,
+        )
+        .unwrap()
+    };
+    let open = human.tree.expand(&pre.open);
+    assert!(build(&open).hand_penetration() < 0.0005);
+    let mut curled = open.clone();
+    for (joint, q) in [("index_mcp", 1.3), ("index_pip", 1.5)] {
+        curled[human.tree.joint(joint).unwrap().0] = q;
+    }
+    let depth = build(&curled).hand_penetration();
+    assert!(
+        depth > 0.005,
+        "the curled index is only {:.1} mm inside the can",
+        depth * 1e3
+    );
+}

@@ -547,14 +547,26 @@ impl SimWorld {
     }
 
     /// Deepest overlap of a hand collider with the object or a fixture, m, by geometric query
-    /// at the current poses (a trial's start pose must be clear: `scene::START_PENETRATION_TOL_M`).
+    /// at the bodies' current poses (a trial's start pose must be clear:
+    /// `scene::START_PENETRATION_TOL_M`).
+    ///
+    /// The colliders are placed from their bodies, not read from `Collider::position`: Rapier
+    /// moves an attached collider to its body only inside a step, so in a freshly built world
+    /// the colliders still sit where the links were inserted (every joint at 0), not in the open
+    /// preshape the bodies were put in — the start pose's depth would be measured on a hand the
+    /// trial never has (a thumb opened into the can went unnoticed).
     pub fn hand_penetration(&self) -> f32 {
+        let placed = |c: &Collider| match (c.parent(), c.position_wrt_parent()) {
+            (Some(b), Some(rel)) => *self.pw.bodies[b].position() * *rel,
+            _ => *c.position(),
+        };
         let hand = self.colliders_tagged(|t| matches!(t, ColliderTag::Hand(_)));
         let others = self.colliders_tagged(|t| !matches!(t, ColliderTag::Hand(_)));
         let mut deepest: f32 = 0.0;
         for h in &hand {
+            let ph = placed(h);
             for o in &others {
-                deepest = deepest.max(collider_penetration(h, o));
+                deepest = deepest.max(penetration_at(h, &ph, o, &placed(o), []));
             }
         }
         deepest
@@ -663,8 +675,19 @@ pub fn collider_penetration_along(
     b: &Collider,
     normals: impl IntoIterator<Item = Vec3>,
 ) -> f32 {
+    penetration_at(a, a.position(), b, b.position(), normals)
+}
+
+/// [`collider_penetration_along`] with the colliders at the given world poses.
+fn penetration_at(
+    a: &Collider,
+    pa: &Pose3,
+    b: &Collider,
+    pb: &Pose3,
+    normals: impl IntoIterator<Item = Vec3>,
+) -> f32 {
     use rapier3d::parry::query;
-    let Some(c) = query::contact(a.position(), a.shape(), b.position(), b.shape(), 0.0)
+    let Some(c) = query::contact(pa, a.shape(), pb, b.shape(), 0.0)
         .ok()
         .flatten()
     else {
@@ -676,7 +699,6 @@ pub fn collider_penetration_along(
     let (Some(sa), Some(sb)) = (a.shape().as_support_map(), b.shape().as_support_map()) else {
         return -c.dist;
     };
-    let (pa, pb) = (a.position(), b.position());
     let overlap = |n: Vec3| overlap_along(sa, pa, sb, pb, n);
     let mut best = (overlap(c.normal1), c.normal1);
     let axes = [pa.rotation, pb.rotation]
