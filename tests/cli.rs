@@ -453,6 +453,45 @@ fn validate_scene_reports_a_start_pose_in_collision() {
     );
 }
 
+/// The human reference is built where the scene puts the palm, in its open preshape: a palm
+/// placed inside the object is reported like a robot's start pose in collision.
+#[test]
+fn validate_scene_reports_a_human_reference_that_starts_inside_its_object() {
+    let (code, out, err) = graspmap(&["validate", "scenes/large_diameter.json"]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(
+        out.contains("start pose of the human reference: clear"),
+        "{out}"
+    );
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("scenes/large_diameter.json")).unwrap(),
+    )
+    .unwrap();
+    // 5 mm nearer the can's axis: the palm pad starts 5 mm inside the can.
+    v["human_palm_in_object"]["xyz"][0] = serde_json::json!(-0.028);
+    let d = setup("cli_human_start_pose");
+    let scenes = d.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let p = write(&scenes, "pressed.json", &v.to_string());
+    let objects = d.join("objects");
+    std::fs::create_dir_all(&objects).unwrap();
+    for f in [
+        "table.urdf",
+        "table.json",
+        "large_cylinder.urdf",
+        "large_cylinder.json",
+    ] {
+        std::fs::copy(repo().join("objects").join(f), objects.join(f)).unwrap();
+    }
+    let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("pressed.json: the human reference's start pose")
+            && err.contains("5.0 mm inside"),
+        "{err}"
+    );
+}
+
 #[test]
 fn converge_refuses_to_overwrite_its_spec() {
     let d = setup("cli_converge_out");

@@ -192,6 +192,32 @@ fn check_start_poses(hands_dir: &Path, scene: &Path, quiet: bool) -> usize {
             }
         }
     }
+    // The human reference is built where the scene puts the palm, in its open preshape: it
+    // must start clear too, or its object is already squeezed before the fingers close.
+    let depth = crate::model::Models::from_dirs(&[], &human).and_then(|mut m| {
+        let sc = m.add_scene(scene)?;
+        crate::trial::human_start_penetration(&m, &sc, &crate::trial::Params::default())
+    });
+    match depth {
+        Ok(dp) if dp > tol => {
+            eprintln!(
+                "error: {}: the human reference's start pose (human_palm_in_object, its open preshape) puts the hand {:.1} mm inside the object or a fixture (at most {:.1} mm): move the palm or open the preshape",
+                scene.display(),
+                dp * 1e3,
+                tol * 1e3
+            );
+            bad += 1;
+        }
+        Ok(dp) if !quiet => println!(
+            "  start pose of the human reference: clear ({:.1} mm)",
+            dp * 1e3
+        ),
+        Ok(_) => {}
+        Err(e) => {
+            eprintln!("error: {}: the human reference: {e}", scene.display());
+            bad += 1;
+        }
+    }
     bad
 }
 

@@ -449,19 +449,7 @@ pub fn human_reference_world<'h>(
     scene: &Scene,
     sim: &SimParams,
 ) -> Result<(SimWorld, &'h crate::model::hand::Preshape, f32)> {
-    let entry = human.mapping_for(scene.grasp)?;
-    let pre = human.preshape(&entry.preshape)?;
-    let world_t_palm = scene.world_t_object * scene.object_t_palm;
-    let base = world_t_palm * human.base_t_palm().inverse();
-    let mut w = SimWorld::build_mounted(
-        human,
-        base,
-        &human.tree.expand(&pre.open),
-        (&scene.object, scene.world_t_object),
-        &scene.fixtures,
-        sim,
-        crate::sim::Mount::Rigid,
-    )?;
+    let (mut w, pre, base) = human_start_world(human, scene, sim)?;
     let start_penetration_m = w.hand_penetration();
     // The object stays where it was photographed: the reference never shoves it (it did, by a
     // different amount at every timestep, hands/human/README.md).
@@ -472,6 +460,36 @@ pub fn human_reference_world<'h>(
         w.step();
     }
     Ok((w, pre, start_penetration_m))
+}
+
+/// The human reference's world as built: the palm at p_h→o on the true object pose, the hand
+/// in its open preshape, nothing stepped yet. Returns the world, the preshape and the base pose.
+fn human_start_world<'h>(
+    human: &'h HandModel,
+    scene: &Scene,
+    sim: &SimParams,
+) -> Result<(SimWorld, &'h crate::model::hand::Preshape, Pose)> {
+    let entry = human.mapping_for(scene.grasp)?;
+    let pre = human.preshape(&entry.preshape)?;
+    let world_t_palm = scene.world_t_object * scene.object_t_palm;
+    let base = world_t_palm * human.base_t_palm().inverse();
+    let w = SimWorld::build_mounted(
+        human,
+        base,
+        &human.tree.expand(&pre.open),
+        (&scene.object, scene.world_t_object),
+        &scene.fixtures,
+        sim,
+        crate::sim::Mount::Rigid,
+    )?;
+    Ok((w, pre, base))
+}
+
+/// How deep the human hand starts inside the object or a fixture in its reference's start pose
+/// (the palm where the scene puts it, the open preshape), m; like a robot's start pose it must be
+/// clear (`scene::START_PENETRATION_TOL_M`).
+pub fn human_start_penetration(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<f32> {
+    Ok(human_start_world(human, scene, sim)?.0.hand_penetration())
 }
 
 fn run_human_reference_inner(human: &HandModel, scene: &Scene, sim: &SimParams) -> Result<Trial> {

@@ -228,6 +228,14 @@ pub fn start_penetration(models: &Models, spec: &TrialSpec, params: &Params) -> 
     crate::execute::trial::start_penetration(hand, scene, spec, hc, &params.sim, &params.controller)
 }
 
+/// How deep the human hand starts inside the object or a fixture in the start pose of scene
+/// `scene`'s human reference (the palm where the scene puts it, the open preshape), m (nothing
+/// is simulated).
+pub fn human_start_penetration(models: &Models, scene: &str, params: &Params) -> Result<f32> {
+    params.validate().map_err(Error::Usage)?;
+    crate::execute::trial::human_start_penetration(&models.human, models.scene(scene)?, &params.sim)
+}
+
 impl TrialOutcome {
     /// Human-readable summary: what the robot did, its contacts, and the VF errors.
     pub fn describe(&self) -> String {
