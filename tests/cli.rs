@@ -411,6 +411,21 @@ fn list_names_hands_preshapes_and_scenes() {
     }
 }
 
+/// The table and the can of scenes/large_diameter.json, copied to `d/objects` so that a
+/// variant of the scene written to `d/scenes` finds them.
+fn copy_large_diameter_objects(d: &std::path::Path) {
+    let objects = d.join("objects");
+    std::fs::create_dir_all(&objects).unwrap();
+    for f in [
+        "table.urdf",
+        "table.json",
+        "large_cylinder.urdf",
+        "large_cylinder.json",
+    ] {
+        std::fs::copy(repo().join("objects").join(f), objects.join(f)).unwrap();
+    }
+}
+
 /// Issue «Physically faithful grasps» #9: scenes started in penetration. `validate` of a scene
 /// now checks every robot hand's start pose against the object and fixtures.
 #[test]
@@ -435,16 +450,7 @@ fn validate_scene_reports_a_start_pose_in_collision() {
     let scenes = d.join("scenes");
     std::fs::create_dir_all(&scenes).unwrap();
     let p = write(&scenes, "blocked.json", &v.to_string());
-    let objects = d.join("objects");
-    std::fs::create_dir_all(&objects).unwrap();
-    for f in [
-        "table.urdf",
-        "table.json",
-        "large_cylinder.urdf",
-        "large_cylinder.json",
-    ] {
-        std::fs::copy(repo().join("objects").join(f), objects.join(f)).unwrap();
-    }
+    copy_large_diameter_objects(&d);
     let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(
@@ -473,20 +479,11 @@ fn validate_scene_reports_a_human_reference_that_starts_inside_its_object() {
     let scenes = d.join("scenes");
     std::fs::create_dir_all(&scenes).unwrap();
     let p = write(&scenes, "pressed.json", &v.to_string());
-    let objects = d.join("objects");
-    std::fs::create_dir_all(&objects).unwrap();
-    for f in [
-        "table.urdf",
-        "table.json",
-        "large_cylinder.urdf",
-        "large_cylinder.json",
-    ] {
-        std::fs::copy(repo().join("objects").join(f), objects.join(f)).unwrap();
-    }
+    copy_large_diameter_objects(&d);
     let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains("pressed.json: the human reference's start pose")
+        err.contains("pressed.json: the human reference: its start pose")
             && err.contains("5.0 mm inside"),
         "{err}"
     );

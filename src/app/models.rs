@@ -154,7 +154,6 @@ fn check_start_poses(hands_dir: &Path, scene: &Path, quiet: bool) -> usize {
     if !human.join("hand.json").is_file() {
         return 0;
     }
-    let tol = crate::model::scene::START_PENETRATION_TOL_M;
     let mut bad = 0;
     for d in hand_dirs(hands_dir).iter().filter(|d| !d.ends_with(HUMAN)) {
         let name = d
@@ -174,23 +173,13 @@ fn check_start_poses(hands_dir: &Path, scene: &Path, quiet: bool) -> usize {
                 crate::trial::start_penetration(&m, &spec, &crate::trial::Params::default())
             },
         );
-        match depth {
-            Ok(dp) if dp > tol => {
-                eprintln!(
-                    "error: {}: hand '{name}': its start pose puts the hand {:.1} mm inside the object or a fixture (at most {:.1} mm): the approach would start in collision",
-                    scene.display(),
-                    dp * 1e3,
-                    tol * 1e3
-                );
-                bad += 1;
-            }
-            Ok(dp) if !quiet => println!("  start pose of {name}: clear ({:.1} mm)", dp * 1e3),
-            Ok(_) => {}
-            Err(e) => {
-                eprintln!("error: {}: hand '{name}': {e}", scene.display());
-                bad += 1;
-            }
-        }
+        let who = StartPose {
+            label: format!("hand '{name}'"),
+            name: name.clone(),
+            pose: "its start pose",
+            remedy: "the approach would start in collision",
+        };
+        bad += who.report(scene, depth, quiet);
     }
     // The human reference is built where the scene puts the palm, in its open preshape: it
     // must start clear too, or its object is already squeezed before the fingers close.
@@ -198,27 +187,55 @@ fn check_start_poses(hands_dir: &Path, scene: &Path, quiet: bool) -> usize {
         let sc = m.add_scene(scene)?;
         crate::trial::human_start_penetration(&m, &sc, &crate::trial::Params::default())
     });
-    match depth {
-        Ok(dp) if dp > tol => {
-            eprintln!(
-                "error: {}: the human reference's start pose (human_palm_in_object, its open preshape) puts the hand {:.1} mm inside the object or a fixture (at most {:.1} mm): move the palm or open the preshape",
-                scene.display(),
-                dp * 1e3,
-                tol * 1e3
-            );
-            bad += 1;
-        }
-        Ok(dp) if !quiet => println!(
-            "  start pose of the human reference: clear ({:.1} mm)",
-            dp * 1e3
-        ),
-        Ok(_) => {}
-        Err(e) => {
-            eprintln!("error: {}: the human reference: {e}", scene.display());
-            bad += 1;
+    let who = StartPose {
+        label: "the human reference".into(),
+        name: "the human reference".into(),
+        pose: "its start pose (human_palm_in_object, the open preshape)",
+        remedy: "move the palm or open the preshape",
+    };
+    bad += who.report(scene, depth, quiet);
+    bad
+}
+
+/// Who a start-pose check was for, and how to word its verdict.
+struct StartPose {
+    /// In error messages: "hand 'barrett'".
+    label: String,
+    /// In the "clear" line: "barrett".
+    name: String,
+    pose: &'static str,
+    remedy: &'static str,
+}
+
+impl StartPose {
+    /// Prints the verdict on a start pose `depth` m deep; returns 1 when it is an error.
+    fn report(&self, scene: &Path, depth: Result<f32>, quiet: bool) -> usize {
+        let tol = crate::model::scene::START_PENETRATION_TOL_M;
+        match depth {
+            Ok(dp) if dp > tol => {
+                eprintln!(
+                    "error: {}: {}: {} puts the hand {:.1} mm inside the object or a fixture (at most {:.1} mm): {}",
+                    scene.display(),
+                    self.label,
+                    self.pose,
+                    dp * 1e3,
+                    tol * 1e3,
+                    self.remedy
+                );
+                1
+            }
+            Ok(dp) => {
+                if !quiet {
+                    println!("  start pose of {}: clear ({:.1} mm)", self.name, dp * 1e3);
+                }
+                0
+            }
+            Err(e) => {
+                eprintln!("error: {}: {}: {e}", scene.display(), self.label);
+                1
+            }
         }
     }
-    bad
 }
 
 /// Validates every hand folder, object URDF and scene of the given folders; returns how many
