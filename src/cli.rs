@@ -210,6 +210,26 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Draw a scene's human reference grasp at the end of closing (made again as every sweep
+    /// makes it: the references are not logged) and list its contacts.
+    Reference {
+        /// Scene JSON.
+        scene: PathBuf,
+        /// Camera direction AZIMUTH,ELEVATION in degrees (azimuth about +z from +x, elevation
+        /// above the table); repeat for one picture per view, side by side. Default: facing the
+        /// grasp.
+        #[arg(long)]
+        view: Vec<String>,
+        /// Size of one picture, WIDTHxHEIGHT px.
+        #[arg(long, default_value = "480x360")]
+        size: String,
+        /// Parameter override KEY=VALUE (repeatable), as for `run`.
+        #[arg(long = "param")]
+        params: Vec<String>,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Draw the seed's Fig. 2 for a sweep: per hand its perfect-data grasps at the end of
     /// closing, and under them the robot vs human contacts and VFs (from DIR/logs).
     Figure {

@@ -490,6 +490,53 @@ fn validate_scene_reports_a_human_reference_that_starts_inside_its_object() {
 }
 
 #[test]
+fn reference_draws_the_human_grasp_and_never_over_its_inputs() {
+    let d = setup("cli_reference");
+    let png = d.join("ld.png");
+    let (code, out, err) = graspmap(&[
+        "reference",
+        "scenes/large_diameter.json",
+        "--size",
+        "160x120",
+        "--view",
+        "270,0",
+        "--view",
+        "30,30",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    // The palm and the thumb of a Large Diameter wrap, with their forces.
+    assert!(
+        out.contains("palm_pad") && out.contains("thumb_dist"),
+        "{out}"
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    let be = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap());
+    assert_eq!(
+        (be(16), be(20)),
+        (2 * 160 + 2, 120),
+        "two views side by side"
+    );
+    // Its input is never its output.
+    let scenes = d.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    copy_large_diameter_objects(&d);
+    let scene = scenes.join("ld.json");
+    std::fs::copy(repo().join("scenes/large_diameter.json"), &scene).unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    let (code, _, err) = graspmap(&[
+        "reference",
+        scene.to_str().unwrap(),
+        "--out",
+        scene.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("the scene"), "{err}");
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+}
+
+#[test]
 fn converge_refuses_to_overwrite_its_spec() {
     let d = setup("cli_converge_out");
     let spec = write(

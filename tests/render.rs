@@ -506,3 +506,51 @@ fn vf_arrows_are_drawn_over_the_grasp_only_when_asked() {
         );
     }
 }
+
+#[test]
+fn a_human_reference_is_drawn_as_its_simulation_ends() {
+    // `graspmap reference` makes the reference again (references are not logged): the same
+    // world and closing as the reference a sweep scores against, so the same links touch with
+    // the same forces, and the picture shows the thumb, the object and the force arrows.
+    use graspmap::render::ReferencePicture;
+    use graspmap::sim::SimParams;
+    let human = load_hand("human");
+    let scene = graspmap::model::Scene::load(&repo().join("scenes/large_diameter.json")).unwrap();
+    let sim = SimParams::default();
+    let r = ReferencePicture::make(&human, &scene, &sim).unwrap();
+    let t = graspmap::execute::run_human_reference(&human, &scene, &sim).unwrap();
+    let loaded = |cs: &[graspmap::sim::contacts::HandContact]| {
+        let mut v: Vec<(String, u32)> = cs
+            .iter()
+            .filter(|c| c.force_n > 0.0)
+            .map(|c| (c.link.clone(), c.force_n.to_bits()))
+            .collect();
+        v.sort();
+        v
+    };
+    assert!(!loaded(&r.contacts).is_empty());
+    assert_eq!(loaded(&r.contacts), loaded(&t.contacts));
+    let views = [graspmap::render::trial::view_from(270.0, 0.0), r.view];
+    let img = r.strip(&views, 160, 120);
+    assert_eq!((img.width, img.height), (2 * 160 + 2, 120));
+    let count = |c: [f32; 3]| {
+        (0..img.height)
+            .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| is_colour(img.at(x, y), c))
+            .count()
+    };
+    let thumb = human
+        .fingers
+        .iter()
+        .position(|f| f.name == "thumb")
+        .unwrap();
+    for (what, c) in [
+        ("thumb", FINGERS[thumb]),
+        ("object", OBJECT),
+        ("force arrows", FORCE),
+    ] {
+        assert!(count(c) > 20, "{what}: {} pixels", count(c));
+    }
+    let again = ReferencePicture::make(&human, &scene, &sim).unwrap();
+    assert_eq!(again.strip(&views, 160, 120).png(), img.png());
+}

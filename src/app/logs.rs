@@ -178,6 +178,49 @@ pub(super) fn render(
     Ok(0)
 }
 
+/// `reference SCENE --out PNG [--view AZ,EL]... [--size WxH] [--param K=V]...`.
+pub(super) fn reference(
+    hands_dir: &Path,
+    scene: &Path,
+    views: &[String],
+    size: &str,
+    params: &[String],
+    out: &Path,
+) -> Result<i32> {
+    let (w, h) = parse_size(size)?;
+    let views = views
+        .iter()
+        .map(|v| parse_view(v).map(|(az, el)| crate::render::trial::view_from(az, el)))
+        .collect::<Result<Vec<_>>>()?;
+    let params = crate::trial::Params::default()
+        .with_flags(&super::param_flags(params)?)
+        .map_err(Error::Usage)?;
+    params.validate().map_err(Error::Usage)?;
+    let human_dir = hands_dir.join(crate::model::models::HUMAN);
+    let mut models = crate::model::Models::from_dirs(&[], &human_dir)?;
+    let name = models.add_scene(scene)?;
+    // Never over an input: the scene, its models, the human hand's files.
+    crate::error::refuse_input_as_output("--out", out, scene, "the scene")?;
+    for input in models.input_files() {
+        crate::error::refuse_input_as_output("--out", out, input, "an input file")?;
+    }
+    let sc = models.scene(&name)?;
+    let r = crate::render::ReferencePicture::make(&models.human, sc, &params.sim)?;
+    let img = r.strip(&views, w, h);
+    crate::error::write_atomic(out, &img.png())?;
+    println!(
+        "wrote {} ({}x{} px): the human reference of scene '{name}' (grasp {}) at the end of closing",
+        out.display(),
+        img.width,
+        img.height,
+        sc.grasp
+    );
+    for c in r.contacts.iter().filter(|c| c.force_n > 0.0) {
+        println!("  {c}");
+    }
+    Ok(0)
+}
+
 /// `figure DIR [--out PNG]`.
 pub(super) fn figure(dir: &Path, out: Option<&Path>) -> Result<i32> {
     let out = out

@@ -116,6 +116,13 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             view,
             out,
         } => logs::render(log, frames, size, (*comparison, *vfs), view.as_deref(), out),
+        Command::Reference {
+            scene,
+            view,
+            size,
+            params,
+            out,
+        } => logs::reference(hands, scene, view, size, params, out),
         Command::Figure { dir, out } => logs::figure(dir, out.as_deref()),
         Command::Vision { action } => vision::vision(hands, action),
         Command::Classify { image, db, k, ann } => vision::classify(image, db, *k, *ann),

@@ -425,14 +425,11 @@ impl LoggedTrial {
     /// Looks from azimuth `az_deg` (about +z, from +x) and elevation `el_deg` (above the
     /// horizon) instead of the automatic view.
     pub fn set_view(&mut self, az_deg: f32, el_deg: f32) {
-        let (a, e) = (az_deg.to_radians(), el_deg.to_radians());
-        // From the eye towards the scene.
-        self.view = Some(-Vec3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin()));
+        self.view = Some(view_from(az_deg, el_deg));
     }
 
-    /// The direction the camera looks along, chosen to face the grasp: from the side of the
-    /// approach (across the palm normal, so fingers and object are seen in profile) and 30°
-    /// from above.
+    /// The direction the camera looks along: the one set by [`LoggedTrial::set_view`], else
+    /// [`facing`] the grasp at the end of closing.
     pub fn view_dir(&self) -> Vec3 {
         if let Some(v) = self.view {
             return v;
@@ -443,20 +440,7 @@ impl LoggedTrial {
             .get(&hand.tree.links[hand.palm.0].name)
             .copied()
             .unwrap_or(Pose::IDENTITY);
-        let normal = palm.rotation * Vec3::Z;
-        let flex = palm.rotation * Vec3::X;
-        let horiz = |v: Vec3| Vec3::new(v.x, v.y, 0.0);
-        let side = if horiz(normal).length() > 0.5 {
-            // Side approach: look across the approach, a little from the front of the palm.
-            horiz(normal).normalize().cross(Vec3::Z) - horiz(normal).normalize() * 0.35
-        } else if horiz(flex).length() > 0.3 {
-            // Top approach: look along the flexion axes (fingers close in the image plane).
-            horiz(flex).normalize()
-        } else {
-            Vec3::new(1.0, 1.0, 0.0)
-        };
-        let side = side.normalize_or(Vec3::X);
-        (side - Vec3::Z * 0.58).normalize()
+        facing(palm)
     }
 
     /// One camera for all key frames of the trial (it frames the hand and object at every one).
@@ -560,4 +544,31 @@ pub fn strip_with_comparison(
     both.blit(&s, 0, 0);
     both.blit(&trial.comparison(width, height), s.width + 2, 0);
     both
+}
+
+/// The camera direction that faces a grasp whose palm frame is `palm` (world): from the side of
+/// the approach (across the palm normal, so fingers and object are seen in profile) and 30° from
+/// above.
+pub fn facing(palm: Pose) -> Vec3 {
+    let normal = palm.rotation * Vec3::Z;
+    let flex = palm.rotation * Vec3::X;
+    let horiz = |v: Vec3| Vec3::new(v.x, v.y, 0.0);
+    let side = if horiz(normal).length() > 0.5 {
+        // Side approach: look across the approach, a little from the front of the palm.
+        horiz(normal).normalize().cross(Vec3::Z) - horiz(normal).normalize() * 0.35
+    } else if horiz(flex).length() > 0.3 {
+        // Top approach: look along the flexion axes (fingers close in the image plane).
+        horiz(flex).normalize()
+    } else {
+        Vec3::new(1.0, 1.0, 0.0)
+    };
+    let side = side.normalize_or(Vec3::X);
+    (side - Vec3::Z * 0.58).normalize()
+}
+
+/// The camera direction (from the eye towards the scene) of a view from azimuth `az_deg` about
+/// +z from +x and elevation `el_deg` above the horizon.
+pub fn view_from(az_deg: f32, el_deg: f32) -> Vec3 {
+    let (a, e) = (az_deg.to_radians(), el_deg.to_radians());
+    -Vec3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin())
 }

@@ -211,6 +211,29 @@ fn hand_side(
     })
 }
 
+impl std::fmt::Display for HandContact {
+    /// One line: finger, link, point (mm), normal, force and, on a pad, its cell.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N{}",
+            self.finger,
+            self.link,
+            self.point[0] * 1e3,
+            self.point[1] * 1e3,
+            self.point[2] * 1e3,
+            self.normal[0],
+            self.normal[1],
+            self.normal[2],
+            self.force_n,
+            self.pad
+                .as_ref()
+                .map(|(p, i)| format!("  pad {p} cell {i}"))
+                .unwrap_or_default()
+        )
+    }
+}
+
 /// All current hand–object contacts with their forces.
 pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
     named_contacts(hand, w, |t| t == ColliderTag::Object)

@@ -189,20 +189,7 @@ impl std::fmt::Display for CloseResult {
             self.object_displacement_m * 1e3
         )?;
         for c in &self.contacts {
-            writeln!(
-                f,
-                "    {:<7} {:<12} p [{:>6.1} {:>6.1} {:>6.1}] mm  n [{:>5.2} {:>5.2} {:>5.2}]  {:>6.2} N{}",
-                c.finger,
-                c.link,
-                c.point[0] * 1e3,
-                c.point[1] * 1e3,
-                c.point[2] * 1e3,
-                c.normal[0],
-                c.normal[1],
-                c.normal[2],
-                c.force_n,
-                c.pad.as_ref().map(|(p, i)| format!("  pad {p} cell {i}")).unwrap_or_default()
-            )?;
+            writeln!(f, "    {c}")?;
         }
         Ok(())
     }
