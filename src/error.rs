@@ -200,6 +200,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
     ));
-    std::fs::write(&tmp, bytes).map_err(|e| io_err(&tmp, e))?;
+    // A failed write names the file asked for (the temp file is ours, not the user's).
+    std::fs::write(&tmp, bytes).map_err(|e| io_err(path, e))?;
     std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))
 }

@@ -534,6 +534,19 @@ fn reference_draws_the_human_grasp_and_never_over_its_inputs() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("the scene"), "{err}");
     assert_eq!(std::fs::read(&scene).unwrap(), before);
+    // A folder that is not there is named as the user wrote it (not our temp file).
+    let nowhere = d.join("missing").join("x.png");
+    let (code, _, err) = graspmap(&[
+        "reference",
+        "scenes/pinch.json",
+        "--out",
+        nowhere.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("{}:", nowhere.display())) && !err.contains(".tmp"),
+        "{err}"
+    );
 }
 
 #[test]
