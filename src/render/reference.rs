@@ -4,8 +4,8 @@
 //! a logged trial: links coloured per finger, the object orange, fixtures grey, contact-force
 //! arrows.
 
-use super::raster::{draw, Arrow, Camera, Picture, RgbImage};
-use super::trial::{add_shapes, facing, link_colour, FIXTURE, FORCE, OBJECT};
+use super::raster::{draw, Camera, Picture, RgbImage};
+use super::trial::{add_shapes, facing, force_arrow, link_colour, FIXTURE, OBJECT};
 use crate::error::Result;
 use crate::math::Vec3;
 use crate::model::urdf::LinkId;
@@ -52,15 +52,11 @@ impl ReferencePicture {
             );
         }
         for c in contacts.iter().filter(|c| c.force_n > 0.0) {
-            let (point, normal) = (Vec3::from(c.point), Vec3::from(c.normal));
-            let length = (c.force_n * 0.005).clamp(0.005, 0.06);
-            picture.arrow(Arrow {
-                from: point - normal * length,
-                dir: normal,
-                length,
-                radius: 0.0012,
-                colour: FORCE,
-            });
+            picture.arrow(force_arrow(
+                Vec3::from(c.point),
+                Vec3::from(c.normal),
+                c.force_n,
+            ));
         }
         let view = facing(w.link_pose(human.palm));
         Ok(ReferencePicture {

@@ -371,15 +371,7 @@ impl LoggedTrial {
         }
         if t >= self.t_close - 1e-6 && t <= self.t_close + 1e-6 {
             for c in &self.contacts {
-                let length = (c.force_n * 0.005).clamp(0.005, 0.06);
-                // Ending at the contact, pointing into the object: the force the finger applies.
-                pic.arrow(Arrow {
-                    from: c.point - c.normal * length,
-                    dir: c.normal,
-                    length,
-                    radius: 0.0012,
-                    colour: FORCE,
-                });
+                pic.arrow(force_arrow(c.point, c.normal, c.force_n));
             }
             if self.show_vfs {
                 // VFs are in the object frame at the end of closing.
@@ -571,4 +563,17 @@ pub fn facing(palm: Pose) -> Vec3 {
 pub fn view_from(az_deg: f32, el_deg: f32) -> Vec3 {
     let (a, e) = (az_deg.to_radians(), el_deg.to_radians());
     -Vec3::new(a.cos() * e.cos(), a.sin() * e.cos(), e.sin())
+}
+
+/// The arrow of a contact force: 5 mm/N (5–60 mm), ending at the contact and pointing into the
+/// object along `normal` — the force the finger applies.
+pub fn force_arrow(point: Vec3, normal: Vec3, force_n: f32) -> Arrow {
+    let length = (force_n * 0.005).clamp(0.005, 0.06);
+    Arrow {
+        from: point - normal * length,
+        dir: normal,
+        length,
+        radius: 0.0012,
+        colour: FORCE,
+    }
 }
