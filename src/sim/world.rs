@@ -560,13 +560,16 @@ impl SimWorld {
             (Some(b), Some(rel)) => *self.pw.bodies[b].position() * *rel,
             _ => *c.position(),
         };
-        let hand = self.colliders_tagged(|t| matches!(t, ColliderTag::Hand(_)));
-        let others = self.colliders_tagged(|t| !matches!(t, ColliderTag::Hand(_)));
+        let others: Vec<(&Collider, Pose3)> = self
+            .colliders_tagged(|t| !matches!(t, ColliderTag::Hand(_)))
+            .into_iter()
+            .map(|o| (o, placed(o)))
+            .collect();
         let mut deepest: f32 = 0.0;
-        for h in &hand {
+        for h in self.colliders_tagged(|t| matches!(t, ColliderTag::Hand(_))) {
             let ph = placed(h);
-            for o in &others {
-                deepest = deepest.max(penetration_at(h, &ph, o, &placed(o), []));
+            for (o, po) in &others {
+                deepest = deepest.max(penetration_at(h, &ph, o, po, []));
             }
         }
         deepest
