@@ -238,7 +238,17 @@ fn bad_parameters_and_unknown_models_are_errors_not_trials() {
 
 #[test]
 fn default_results_regenerate_byte_identically() {
-    let d = setup("default_results");
+    // `.ci/run` names the folder (GRASPMAP_DEFAULT_SWEEP_OUT) to drive its browser test over
+    // this sweep's report.html instead of running the default sweep a second time.
+    let d = match std::env::var_os("GRASPMAP_DEFAULT_SWEEP_OUT") {
+        Some(p) => {
+            let p = PathBuf::from(p);
+            let _ = std::fs::remove_dir_all(&p);
+            std::fs::create_dir_all(&p).unwrap();
+            p
+        }
+        None => setup("default_results"),
+    };
     let o = run_sweep(&cfg(SweepSpec::default_spec(), d.clone(), true)).unwrap();
     assert_eq!(o.planned, 84);
     for f in [
