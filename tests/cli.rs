@@ -411,9 +411,11 @@ fn list_names_hands_preshapes_and_scenes() {
     }
 }
 
-/// The table and the can of scenes/large_diameter.json, copied to `d/objects` so that a
-/// variant of the scene written to `d/scenes` finds them.
-fn copy_large_diameter_objects(d: &std::path::Path) {
+/// A `scenes/` folder in `d` beside copies of the objects the Large Diameter scene names (its
+/// `../objects/...` paths resolve there); returns the scenes folder.
+fn large_diameter_scene_dir(d: &std::path::Path) -> std::path::PathBuf {
+    let scenes = d.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
     let objects = d.join("objects");
     std::fs::create_dir_all(&objects).unwrap();
     for f in [
@@ -424,6 +426,7 @@ fn copy_large_diameter_objects(d: &std::path::Path) {
     ] {
         std::fs::copy(repo().join("objects").join(f), objects.join(f)).unwrap();
     }
+    scenes
 }
 
 /// Issue «Physically faithful grasps» #9: scenes started in penetration. `validate` of a scene
@@ -447,10 +450,8 @@ fn validate_scene_reports_a_start_pose_in_collision() {
         serde_json::json!({"urdf": "../objects/table.urdf", "pose": {"xyz": [-0.75, 0, 0.06]}}),
     );
     let d = setup("cli_start_pose");
-    let scenes = d.join("scenes");
-    std::fs::create_dir_all(&scenes).unwrap();
+    let scenes = large_diameter_scene_dir(&d);
     let p = write(&scenes, "blocked.json", &v.to_string());
-    copy_large_diameter_objects(&d);
     let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(
@@ -476,10 +477,8 @@ fn validate_scene_reports_a_human_reference_that_starts_inside_its_object() {
     // 5 mm nearer the can's axis: the palm pad starts 5 mm inside the can.
     v["human_palm_in_object"]["xyz"][0] = serde_json::json!(-0.028);
     let d = setup("cli_human_start_pose");
-    let scenes = d.join("scenes");
-    std::fs::create_dir_all(&scenes).unwrap();
+    let scenes = large_diameter_scene_dir(&d);
     let p = write(&scenes, "pressed.json", &v.to_string());
-    copy_large_diameter_objects(&d);
     let (code, _, err) = graspmap(&["validate", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(
@@ -519,9 +518,7 @@ fn reference_draws_the_human_grasp_and_never_over_its_inputs() {
         "two views side by side"
     );
     // Its input is never its output.
-    let scenes = d.join("scenes");
-    std::fs::create_dir_all(&scenes).unwrap();
-    copy_large_diameter_objects(&d);
+    let scenes = large_diameter_scene_dir(&d);
     let scene = scenes.join("ld.json");
     std::fs::copy(repo().join("scenes/large_diameter.json"), &scene).unwrap();
     let before = std::fs::read(&scene).unwrap();
