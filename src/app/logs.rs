@@ -192,9 +192,7 @@ pub(super) fn reference(
         .iter()
         .map(|v| parse_view(v).map(|(az, el)| crate::render::trial::view_from(az, el)))
         .collect::<Result<Vec<_>>>()?;
-    let params = crate::trial::Params::default()
-        .with_flags(&super::param_flags(params)?)
-        .map_err(Error::Usage)?;
+    let params = super::params_from_flags(params)?;
     params.validate().map_err(Error::Usage)?;
     let human_dir = hands_dir.join(crate::model::models::HUMAN);
     let mut models = crate::model::Models::from_dirs(&[], &human_dir)?;

@@ -71,6 +71,13 @@ fn param_flags(flags: &[String]) -> Result<Vec<(String, String)>> {
         .collect()
 }
 
+/// The default parameters with `--param KEY=VALUE` flags applied (run, reference, bench).
+fn params_from_flags(flags: &[String]) -> Result<crate::trial::Params> {
+    crate::trial::Params::default()
+        .with_flags(&param_flags(flags)?)
+        .map_err(crate::error::Error::Usage)
+}
+
 /// Runs a command; `Err` means bad input (exit 2), `Ok(1)` a failed check.
 pub fn run(mut cli: Cli) -> Result<i32> {
     resolve_data_dirs(&mut cli);
@@ -158,9 +165,7 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             objects_dir,
             params,
         } => {
-            let p = crate::trial::Params::default()
-                .with_flags(&param_flags(params)?)
-                .map_err(crate::error::Error::Usage)?;
+            let p = params_from_flags(params)?;
             crate::bench::run(hands, objects_dir, &p)?;
             Ok(0)
         }

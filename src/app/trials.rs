@@ -175,9 +175,7 @@ pub(super) fn run_one(hands_dir: &Path, a: &RunArgs) -> Result<i32> {
         crate::error::refuse_output_among_inputs("--out", o, models.input_files(), &[hands_dir])?;
     }
     let spec = TrialSpec::single(&hand, &scene, err, a.seed, !a.no_hold);
-    let params = Params::default()
-        .with_flags(&super::param_flags(&a.params)?)
-        .map_err(Error::Usage)?;
+    let params = super::params_from_flags(&a.params)?;
     if a.check_timestep && hand == HUMAN {
         return Err(Error::Usage(
             "--check-timestep compares a robot trial with its human reference; the human hand has none"
