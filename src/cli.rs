@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 /// graspmap: human-to-robot grasp mapping benchmark (Romero, Kjellström & Kragic).
 #[derive(Parser, Debug)]
-#[command(name = "graspmap", version, about)]
+#[command(name = "graspmap", version = env!("GRASPMAP_LONG_VERSION"), about)]
 pub struct Cli {
     /// Folder holding one sub-folder per hand.
     #[arg(long, global = true, default_value = "hands")]

@@ -21,4 +21,9 @@ pub mod vf;
 pub mod vision;
 
 pub use error::{Error, Result};
+
+/// The commit of the code and models this binary was built from: the latest commit that changed
+/// them, `+modified` when built with uncommitted changes to them (build.rs); `None` outside a
+/// git checkout unless `GRASPMAP_GIT_COMMIT` was set for the build.
+pub const GIT_COMMIT: Option<&str> = option_env!("GRASPMAP_GIT_COMMIT");
 pub use grasp::GraspType;

@@ -168,6 +168,7 @@ pub fn replay(log: &TrialLog, changes: &Changes) -> Result<Replayed> {
     for (k, now) in [
         ("graspmap_version", env!("CARGO_PKG_VERSION")),
         ("rapier_version", crate::log::RAPIER_VERSION),
+        ("git_commit", crate::GIT_COMMIT.unwrap_or("unknown")),
     ] {
         if let Some(then) = md.get(k) {
             if then != now {

@@ -17,6 +17,55 @@ fn graspmap(args: &[&str]) -> (i32, String, String) {
 }
 
 #[test]
+fn version_names_the_commit_of_the_code_it_was_built_from() {
+    // What build.rs should have found: the latest commit of the paths a run computes from,
+    // `+modified` for uncommitted changes to them (asked of git here, independently).
+    let repo = env!("CARGO_MANIFEST_DIR");
+    let tracked = [
+        "src",
+        "vendor",
+        "build.rs",
+        "Cargo.toml",
+        "Cargo.lock",
+        "sweeps",
+        "docs/schemas",
+        "hands",
+        "scenes",
+        "objects",
+    ];
+    let git = |args: &[&str]| {
+        Command::new("git")
+            .arg("--no-optional-locks")
+            .arg("-C")
+            .arg(repo)
+            .args(args)
+            .args(tracked)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    let expected = match std::env::var("GRASPMAP_GIT_COMMIT") {
+        Ok(c) if !c.is_empty() => Some(c),
+        _ => git(&["log", "-1", "--format=%h", "--abbrev=12", "--"]).map(|c| {
+            let dirty = git(&["status", "--porcelain", "--untracked-files=no", "--"])
+                .is_some_and(|s| !s.is_empty());
+            format!("{c}{}", if dirty { "+modified" } else { "" })
+        }),
+    };
+    let (code, out, _) = graspmap(&["--version"]);
+    assert_eq!(code, 0);
+    let version = env!("CARGO_PKG_VERSION");
+    match expected {
+        Some(c) => {
+            assert_eq!(out, format!("graspmap {version} (commit {c})\n"));
+            assert_eq!(graspmap::GIT_COMMIT, Some(c.as_str()));
+        }
+        None => assert_eq!(out, format!("graspmap {version}\n")),
+    }
+}
+
+#[test]
 fn validate_barrett_prints_structure() {
     let (code, out, _) = graspmap(&["validate", "hands/barrett/barrett.urdf"]);
     assert_eq!(code, 0);

@@ -522,9 +522,7 @@ fn metadata(outcome: &TrialOutcome, meta: &LogMeta) -> Result<BTreeMap<String, S
     );
     md.insert(
         "git_commit".to_string(),
-        option_env!("GRASPMAP_GIT_COMMIT")
-            .unwrap_or("unknown")
-            .to_string(),
+        crate::GIT_COMMIT.unwrap_or("unknown").to_string(),
     );
     md.insert("rapier_version".to_string(), RAPIER_VERSION.to_string());
     md.insert("sweep_spec".to_string(), meta.sweep_spec.clone());

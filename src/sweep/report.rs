@@ -361,7 +361,7 @@ pub fn report_md(
         .first()
         .map(|r| r.config_hash.as_str())
         .unwrap_or("-");
-    let commit = option_env!("GRASPMAP_GIT_COMMIT").unwrap_or("not recorded");
+    let commit = crate::GIT_COMMIT.unwrap_or("not recorded");
     let _ = writeln!(s, "# Sweep '{}'\n\n{}\n", spec.name, spec.description);
     let _ = writeln!(
         s,
