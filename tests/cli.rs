@@ -859,6 +859,23 @@ fn a_miss_reports_its_closing_clearance() {
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("no_contact true"), "{out}");
     assert!(clearance(&out) > 20.0, "{out}");
+    // The class the sweep counts it in (trials.csv of results/default), not the hold test's
+    // "dropped": the fingers shoved the handle away before the end of closing.
+    assert!(out.contains("\n  outcome: pushed_away ("), "{out}");
+    assert!(out.contains("-> nothing in the hand"), "{out}");
+    // Never touched at all: a miss.
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/pinch.json",
+        "--hand",
+        "barrett",
+        "--object-error",
+        "5cm@0deg",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out.contains("\n  outcome: missed ("), "{out}");
+    assert!(clearance(&out) > 0.0, "{out}");
     let (code, out, err) = graspmap(&[
         "run",
         "--scene",
@@ -869,6 +886,7 @@ fn a_miss_reports_its_closing_clearance() {
     assert_eq!(code, 0, "{out}{err}");
     assert!(out.contains("no_contact false"), "{out}");
     assert_eq!(clearance(&out), 0.0, "{out}");
+    assert!(out.contains("\n  outcome: held ("), "{out}");
 }
 
 /// `graspmap audit`: every physical-faithfulness criterion is computed from the records, a

@@ -725,7 +725,13 @@ pub fn describe(t: &Trial) -> String {
             "  hold: lifted {:.0} mm, object rose {:.1} mm -> {}",
             h.lifted_m * 1e3,
             h.object_rise_m * 1e3,
-            if h.held { "held" } else { "dropped" }
+            if h.held {
+                "held"
+            } else if t.flags.no_contact {
+                "nothing in the hand"
+            } else {
+                "dropped"
+            }
         );
     }
     let f = &t.flags;
