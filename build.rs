@@ -2,10 +2,10 @@
 //! logs' metadata and `graspmap --version` (`GRASPMAP_GIT_COMMIT`).
 //!
 //! The commit named is the latest one that changed what a run computes — the code, the vendored
-//! Rapier, the embedded sweep specs and schemas, the hands, scenes and objects — not HEAD, so a
-//! commit that only regenerates `results/` or edits docs leaves it alone and the main job run in
-//! a fresh clone rewrites `results/default/report.md` byte for byte. Uncommitted changes to those
-//! paths add `+modified`. Outside a git checkout (a source tarball) nothing is recorded, unless
+//! Rapier, the embedded sweep specs and schemas, the hands, scenes and objects — not HEAD: a
+//! commit that only regenerates `results/` or edits docs leaves it alone, so results made after
+//! the last such change name it and the main job in a fresh clone rewrites them byte for byte.
+//! Uncommitted changes to those paths add `+modified`. Outside a git checkout (a source tarball) nothing is recorded, unless
 //! `GRASPMAP_GIT_COMMIT` is set in the build's environment, which always wins.
 
 use std::process::Command;
