@@ -42,6 +42,10 @@ fn main() {
     for p in TRACKED {
         println!("cargo:rerun-if-changed={p}");
     }
+    println!(
+        "cargo:rustc-env=GRASPMAP_PROVENANCE_PATHS={}",
+        TRACKED.join(" ")
+    );
     let version = std::env::var("CARGO_PKG_VERSION").unwrap_or_default();
     let commit = std::env::var("GRASPMAP_GIT_COMMIT")
         .ok()

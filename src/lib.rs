@@ -26,4 +26,8 @@ pub use error::{Error, Result};
 /// them, `+modified` when built with uncommitted changes to them (build.rs); `None` outside a
 /// git checkout unless `GRASPMAP_GIT_COMMIT` was set for the build.
 pub const GIT_COMMIT: Option<&str> = option_env!("GRASPMAP_GIT_COMMIT");
+
+/// The paths (space-separated, relative to the checkout) whose latest commit is [`GIT_COMMIT`]:
+/// what a run computes from.
+pub const PROVENANCE_PATHS: &str = env!("GRASPMAP_PROVENANCE_PATHS");
 pub use grasp::GraspType;

@@ -21,25 +21,18 @@ fn version_names_the_commit_of_the_code_it_was_built_from() {
     // What build.rs should have found: the latest commit of the paths a run computes from,
     // `+modified` for uncommitted changes to them (asked of git here, independently).
     let repo = env!("CARGO_MANIFEST_DIR");
-    let tracked = [
-        "src",
-        "vendor",
-        "build.rs",
-        "Cargo.toml",
-        "Cargo.lock",
-        "sweeps",
-        "docs/schemas",
-        "hands",
-        "scenes",
-        "objects",
-    ];
+    let tracked: Vec<&str> = graspmap::PROVENANCE_PATHS.split(' ').collect();
+    assert!(
+        tracked.contains(&"src") && tracked.contains(&"hands"),
+        "{tracked:?}"
+    );
     let git = |args: &[&str]| {
         Command::new("git")
             .arg("--no-optional-locks")
             .arg("-C")
             .arg(repo)
             .args(args)
-            .args(tracked)
+            .args(&tracked)
             .output()
             .ok()
             .filter(|o| o.status.success())
@@ -806,6 +799,23 @@ fn data_folders_are_found_from_any_working_directory() {
     assert!(out.contains("f3"), "{out}");
 }
 
+/// `graspmap run` of a shipped scene with the Barrett hand and an object error (`0`: none);
+/// asserts it exits 0 and returns its text.
+fn run_barrett(scene: &str, error: &str) -> String {
+    let path = format!("scenes/{scene}.json");
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        &path,
+        "--hand",
+        "barrett",
+        "--object-error",
+        error,
+    ]);
+    assert_eq!(code, 0, "{scene} {error}: {out}{err}");
+    out
+}
+
 /// The number printed right after `label` in `run`'s text.
 fn number_after(out: &str, label: &str) -> f32 {
     let l = out.lines().find(|l| l.contains(label)).unwrap();
@@ -825,17 +835,7 @@ fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
         ("power_sphere", "5cm@120deg", true),
         ("large_diameter", "0", false),
     ] {
-        let path = format!("scenes/{scene}.json");
-        let (code, out, err) = graspmap(&[
-            "run",
-            "--scene",
-            &path,
-            "--hand",
-            "barrett",
-            "--object-error",
-            error,
-        ]);
-        assert_eq!(code, 0, "{out}{err}");
+        let out = run_barrett(scene, error);
         assert!(out.contains("-> held"), "{scene}:\n{out}");
         assert_eq!(rise(&out) > 105.0, climbs, "{scene}:\n{out}");
         assert!(out.contains(&format!("object_climbed {climbs}")), "{out}");
@@ -847,16 +847,7 @@ fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
 #[test]
 fn a_miss_reports_its_closing_clearance() {
     let clearance = |out: &str| number_after(out, "clearance at the end");
-    let (code, out, err) = graspmap(&[
-        "run",
-        "--scene",
-        "scenes/small_diameter.json",
-        "--hand",
-        "barrett",
-        "--object-error",
-        "5cm@60deg",
-    ]);
-    assert_eq!(code, 0, "{out}{err}");
+    let out = run_barrett("small_diameter", "5cm@60deg");
     assert!(out.contains("no_contact true"), "{out}");
     assert!(clearance(&out) > 20.0, "{out}");
     // The class the sweep counts it in (trials.csv of results/default), not the hold test's
@@ -864,26 +855,10 @@ fn a_miss_reports_its_closing_clearance() {
     assert!(out.contains("\n  outcome: pushed_away ("), "{out}");
     assert!(out.contains("-> nothing in the hand"), "{out}");
     // Never touched at all: a miss.
-    let (code, out, err) = graspmap(&[
-        "run",
-        "--scene",
-        "scenes/pinch.json",
-        "--hand",
-        "barrett",
-        "--object-error",
-        "5cm@0deg",
-    ]);
-    assert_eq!(code, 0, "{out}{err}");
+    let out = run_barrett("pinch", "5cm@0deg");
     assert!(out.contains("\n  outcome: missed ("), "{out}");
     assert!(clearance(&out) > 0.0, "{out}");
-    let (code, out, err) = graspmap(&[
-        "run",
-        "--scene",
-        "scenes/small_diameter.json",
-        "--hand",
-        "barrett",
-    ]);
-    assert_eq!(code, 0, "{out}{err}");
+    let out = run_barrett("small_diameter", "0");
     assert!(out.contains("no_contact false"), "{out}");
     assert_eq!(clearance(&out), 0.0, "{out}");
     assert!(out.contains("\n  outcome: held ("), "{out}");
