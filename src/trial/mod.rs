@@ -281,20 +281,7 @@ impl TrialOutcome {
             return s;
         }
         let outcome = TrialRecord::of(self, "").outcome;
-        let why = match outcome {
-            Outcome::Held => "touching at the end of closing, and the object followed the lift",
-            Outcome::Dropped => {
-                "touching at the end of closing, but the object did not follow the lift"
-            }
-            Outcome::Grasped => "touching at the end of closing; no hold test",
-            Outcome::Missed => "the hand closed without ever touching the object",
-            Outcome::PushedAway => {
-                "the hand touched the object before the end of closing but not at its end"
-            }
-            Outcome::ArmLimit => "the arm reached its force or torque limit and yielded",
-            Outcome::Failed => "not run or not scored",
-        };
-        s.push_str(&format!("  outcome: {outcome} ({why})\n"));
+        s.push_str(&format!("  outcome: {outcome} ({})\n", outcome.meaning()));
         s
     }
 }

@@ -145,6 +145,25 @@ pub enum Outcome {
     Failed,
 }
 
+impl Outcome {
+    /// What the class means, in words (`run` prints it beside the class).
+    pub fn meaning(&self) -> &'static str {
+        match self {
+            Outcome::Held => "touching at the end of closing, and the object followed the lift",
+            Outcome::Dropped => {
+                "touching at the end of closing, but the object did not follow the lift"
+            }
+            Outcome::Grasped => "touching at the end of closing; no hold test",
+            Outcome::Missed => "the hand closed without ever touching the object",
+            Outcome::PushedAway => {
+                "the hand touched the object before the end of closing but not at its end"
+            }
+            Outcome::ArmLimit => "the arm reached its force or torque limit and yielded",
+            Outcome::Failed => "not run or not scored",
+        }
+    }
+}
+
 impl std::fmt::Display for Outcome {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
