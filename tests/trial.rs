@@ -262,7 +262,7 @@ fn default_results_regenerate_byte_identically() {
         let mut want = std::fs::read(repo().join("results/default").join(f)).unwrap();
         let mut got = std::fs::read(d.join(f)).unwrap();
         if f == "report.md" {
-            let (_, commit) = provenance(std::str::from_utf8(&got).unwrap());
+            let commit = report_commit(std::str::from_utf8(&got).unwrap());
             assert_eq!(commit, graspmap::GIT_COMMIT.unwrap_or("not recorded"));
             // The one line that names the commit the binary was built from (a later commit
             // that changes no result still changes it); the test below checks that line.
@@ -276,33 +276,22 @@ fn default_results_regenerate_byte_identically() {
     }
 }
 
-/// report.md with the commit in its provenance line replaced by `<commit>`.
-fn without_commit(report: &[u8]) -> Vec<u8> {
-    let s = String::from_utf8(report.to_vec()).unwrap();
-    let (line, _) = provenance(&s);
-    s.replacen(&line, &line_without_commit(&line), 1)
-        .into_bytes()
-}
-
-/// The provenance line of a report.md and the commit it names.
-fn provenance(report: &str) -> (String, String) {
+/// The commit report.md's provenance line names ("graspmap V, git commit C, configuration H.").
+fn report_commit(report: &str) -> String {
     let line = report
         .lines()
         .find(|l| l.starts_with("graspmap ") && l.contains(", git commit "))
-        .expect("report.md names graspmap's version and commit")
-        .to_string();
-    let commit = line
-        .split(", git commit ")
-        .nth(1)
-        .and_then(|r| r.split(", configuration ").next())
-        .unwrap()
-        .to_string();
-    (line, commit)
+        .expect("report.md names graspmap's version and commit");
+    let rest = &line[line.find(", git commit ").unwrap() + ", git commit ".len()..];
+    rest.split(", configuration ").next().unwrap().to_string()
 }
 
-fn line_without_commit(line: &str) -> String {
-    let (_, commit) = provenance(line);
-    line.replacen(&format!("git commit {commit},"), "git commit <commit>,", 1)
+/// report.md with the commit in its provenance line replaced by `<commit>`.
+fn without_commit(report: &[u8]) -> Vec<u8> {
+    let s = String::from_utf8(report.to_vec()).unwrap();
+    let c = report_commit(&s);
+    s.replacen(&format!("git commit {c},"), "git commit <commit>,", 1)
+        .into_bytes()
 }
 
 #[test]

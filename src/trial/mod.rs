@@ -280,7 +280,7 @@ impl TrialOutcome {
         if self.comparison.is_none() && matches!(self.status, Status::Ok) {
             return s;
         }
-        let outcome = TrialRecord::of(self, "").outcome;
+        let outcome = Outcome::of(self);
         s.push_str(&format!("  outcome: {outcome} ({})\n", outcome.meaning()));
         s
     }

@@ -146,6 +146,31 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// The class of a trial: `Failed` unless it ran and was scored against a human reference.
+    pub fn of(o: &TrialOutcome) -> Outcome {
+        let (Status::Ok, Some(t), Some(_), Some(_)) =
+            (&o.status, &o.trial, &o.robot_vf, &o.comparison)
+        else {
+            return Outcome::Failed;
+        };
+        let (phys, f) = (&t.physics, &t.flags);
+        if phys.peak_wrist_force_n >= 0.99 * o.params.sim.arm_force_limit_n
+            || phys.peak_wrist_torque_nm >= 0.99 * o.params.sim.arm_torque_limit_nm
+        {
+            Outcome::ArmLimit
+        } else if f.no_contact && phys.object_touched_before_close_end {
+            Outcome::PushedAway
+        } else if f.no_contact {
+            Outcome::Missed
+        } else {
+            match t.hold.as_ref().map(|h| h.held) {
+                Some(true) => Outcome::Held,
+                Some(false) => Outcome::Dropped,
+                None => Outcome::Grasped,
+            }
+        }
+    }
+
     /// What the class means, in words (`run` prints it beside the class).
     pub fn meaning(&self) -> &'static str {
         match self {
@@ -249,21 +274,7 @@ impl TrialRecord {
                     flags,
                     sim_time_s: t.sim_time_s,
                     steps: t.steps,
-                    outcome: if phys.peak_wrist_force_n >= 0.99 * o.params.sim.arm_force_limit_n
-                        || phys.peak_wrist_torque_nm >= 0.99 * o.params.sim.arm_torque_limit_nm
-                    {
-                        Outcome::ArmLimit
-                    } else if f.no_contact && phys.object_touched_before_close_end {
-                        Outcome::PushedAway
-                    } else if f.no_contact {
-                        Outcome::Missed
-                    } else {
-                        match t.hold.as_ref().map(|h| h.held) {
-                            Some(true) => Outcome::Held,
-                            Some(false) => Outcome::Dropped,
-                            None => Outcome::Grasped,
-                        }
-                    },
+                    outcome: Outcome::of(o),
                     peak_object_force_n: phys
                         .peak_contact_force_n
                         .get("object")
