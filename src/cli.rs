@@ -320,7 +320,7 @@ pub enum Command {
     },
     /// Physical-faithfulness audit of a finished sweep (DIR/trials/): perfect data held, no
     /// hand–fixture force above the arm's limit, no penetration > 2 mm, object moved < 10 mm
-    /// while closing, human VFs matched, the arm within its limits, no object off the table at
+    /// before and while closing, human VFs matched, the arm within its limits, no object off the table at
     /// > 1 m/s, start poses clear; prints each criterion with its violations; exit 1 if one fails
     Audit {
         /// Sweep output folder (with trials/ and sweep.json).

@@ -864,6 +864,32 @@ fn a_miss_reports_its_closing_clearance() {
     assert!(out.contains("\n  outcome: held ("), "{out}");
 }
 
+/// A shove the robot did not feel is on the record: with the believed can 43 mm to the side,
+/// Barrett Large Diameter's approach passes it, F1's proximal link (no pad, and pushed along
+/// the finger so its joint feels nothing; 0.3 kg on the table is far below the wrist guard)
+/// drives the can along before closing; on the approach line the palm pad meets it first and
+/// the approach stops.
+#[test]
+fn an_unsensed_shove_before_closing_is_reported() {
+    let out = run_barrett("large_diameter", "5cm@60deg");
+    assert!(
+        out.contains("first contact: none during the approach"),
+        "{out}"
+    );
+    assert!(
+        number_after(&out, "object before closing: moved") > 50.0,
+        "{out}"
+    );
+    assert!(out.contains("first touched by f1_prox at t = "), "{out}");
+    let out = run_barrett("large_diameter", "0");
+    assert!(out.contains("first contact: palm_pad (palm)"), "{out}");
+    assert!(
+        number_after(&out, "object before closing: moved") < 1.0,
+        "{out}"
+    );
+    assert!(out.contains("first touched by palm_pad at t = "), "{out}");
+}
+
 /// `graspmap audit`: every physical-faithfulness criterion is computed from the records, a
 /// violation is named with its trial and figure and makes the exit code 1, and a sweep whose
 /// records meet every criterion exits 0.
@@ -891,6 +917,7 @@ fn audit_names_each_violation_and_fails_on_it() {
             r.peak_fixture_force_n = 10.0;
             r.max_penetration_m = 0.001;
             r.object_shift_close_m = 0.002;
+            r.object_shift_before_close_m = 0.0;
             r.unmatched_human.clear();
             r.flags.clear();
             r.start_penetration_m = 0.0;
@@ -906,9 +933,18 @@ fn audit_names_each_violation_and_fails_on_it() {
     let good = variant("good", &|_| {});
     let (code, out, err) = graspmap(&["audit", &s(&good)]);
     assert_eq!(code, 0, "{out}{err}");
-    assert!(out.contains("Audit: 9 of 9 criteria hold"), "{out}");
+    assert!(out.contains("Audit: 10 of 10 criteria hold"), "{out}");
     type Edit<'a> = &'a dyn Fn(&mut TrialRecord);
-    let cases: [(&str, Edit, &str); 4] = [
+    let cases: [(&str, Edit, &str); 5] = [
+        (
+            "shove",
+            &|r| {
+                if r.plan.class == "none" {
+                    r.object_shift_before_close_m = 0.0234
+                }
+            },
+            "object moved < 10 mm before the hand closed (approach, replans) | 1 (perfect data) | 0 | 1 | **no** | barrett/small_diameter/none/r0: 23.4 mm",
+        ),
         (
             "deep",
             &|r| {
@@ -952,7 +988,10 @@ fn audit_names_each_violation_and_fails_on_it() {
         let (code, out, err) = graspmap(&["audit", &s(&v)]);
         assert_eq!(code, 1, "{name}: {out}{err}");
         assert!(out.contains(want), "{name}: {out}");
-        assert!(out.contains("Audit: 8 of 9 criteria hold"), "{name}: {out}");
+        assert!(
+            out.contains("Audit: 9 of 10 criteria hold"),
+            "{name}: {out}"
+        );
     }
     // A folder without records is a usage error naming it.
     let (code, _, err) = graspmap(&["audit", &s(&d.join("good/trials"))]);

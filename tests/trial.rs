@@ -118,7 +118,7 @@ fn param_grid_sweep_names_groups_and_changes_the_physics() {
     let header = csv.lines().next().unwrap();
     assert!(
         header
-            .ends_with(",start_penetration_mm,epsilon,gws_volume,close_clearance_mm,hand_friction"),
+            .ends_with(",gws_volume,close_clearance_mm,object_shift_before_close_mm,hand_friction"),
         "{header}"
     );
     assert!(

@@ -397,8 +397,11 @@ fn run_trial_inner(
 ) -> Result<(Trial, crate::sim::PhaseClock)> {
     let (task, believed, mut w) = start(hand, scene, spec, human_grasp_centre_m, sim, cp)?;
     let start_penetration_m = w.hand_penetration();
+    let mut monitor = crate::sim::monitor::Monitor::default();
+    monitor.record.start_penetration_m = start_penetration_m;
+    monitor.trial_started(&w);
     let mut io = RobotIo::new(hand, &mut w, cp.trace_every);
-    io.monitor.record.start_penetration_m = start_penetration_m;
+    io.monitor = monitor;
     let mut exec = execute(hand, &task, &mut io, sim, cp)?;
     let mut trace = std::mem::take(&mut io.trace);
     let mut monitor = std::mem::take(&mut io.monitor);
@@ -698,6 +701,17 @@ pub fn describe(t: &Trial) -> String {
             "  fingers touched each other: {} (deepest {:.1} mm)",
             pairs.join(", "),
             ph.max_penetration_m.get("hand").copied().unwrap_or(0.0) * 1e3
+        );
+    }
+    if t.execution.is_some() {
+        let _ = writeln!(
+            s,
+            "  object before closing: moved {:.1} mm (approach and replans); first touched by {}",
+            ph.object_displacement_before_close_m * 1e3,
+            match &ph.first_object_contact {
+                Some((link, t_s)) => format!("{link} at t = {t_s:.2} s"),
+                None => "nothing".to_string(),
+            }
         );
     }
     let _ = writeln!(

@@ -20,6 +20,10 @@ pub struct PhysicsRecord {
     pub max_penetration_m: BTreeMap<String, f32>,
     /// How far the object moved between the start and the end of closing, m.
     pub object_displacement_close_m: f32,
+    /// How far the object moved before the hand closed (settling, approach, replans), m: a
+    /// shove by a link the sensors did not feel, or too light for the wrist guard, shows here.
+    #[serde(default)]
+    pub object_displacement_before_close_m: f32,
     /// The object's largest speed while the hand closed, m/s.
     pub object_peak_speed_close_m_s: f32,
     /// How deep the hand started inside the object or a fixture, m (should be 0: a start pose
@@ -45,6 +49,10 @@ pub struct PhysicsRecord {
     /// rather than missing it.
     #[serde(default)]
     pub object_touched_before_close_end: bool,
+    /// The hand link that touched the object first, and when (s): ground truth, to set beside
+    /// what the sensors felt (`first_touch`).
+    #[serde(default)]
+    pub first_object_contact: Option<(String, f32)>,
 }
 
 /// Accumulates a [`PhysicsRecord`] step by step.
@@ -52,6 +60,7 @@ pub struct PhysicsRecord {
 pub struct Monitor {
     /// The record so far.
     pub record: PhysicsRecord,
+    trial_start: Option<crate::math::Vec3>,
     close_start: Option<crate::math::Vec3>,
     close_done: bool,
     /// Scratch: a record key being looked up, and the step's force per touched body.
@@ -86,8 +95,13 @@ impl Monitor {
         }
         r.peak_wrist_force_n = r.peak_wrist_force_n.max(f.length());
         r.peak_wrist_torque_nm = r.peak_wrist_torque_nm.max(t.length());
-        if !self.close_done && contacts.iter().any(|c| c.body == ColliderTag::Object) {
-            r.object_touched_before_close_end = true;
+        if let Some(c) = contacts.iter().find(|c| c.body == ColliderTag::Object) {
+            if !self.close_done {
+                r.object_touched_before_close_end = true;
+            }
+            if r.first_object_contact.is_none() {
+                r.first_object_contact = Some((hand.tree.link_ref(c.link).name.clone(), w.t));
+            }
         }
         self.force.clear();
         for c in contacts {
@@ -112,9 +126,18 @@ impl Monitor {
         });
     }
 
+    /// Marks the start of the trial (the object where the scene put it).
+    pub fn trial_started(&mut self, w: &SimWorld) {
+        self.trial_start = Some(w.object_pose().translation);
+    }
+
     /// Marks the start of closing.
     pub fn close_started(&mut self, w: &SimWorld) {
-        self.close_start = Some(w.object_pose().translation);
+        let p = w.object_pose().translation;
+        if let Some(p0) = self.trial_start {
+            self.record.object_displacement_before_close_m = (p - p0).length();
+        }
+        self.close_start = Some(p);
     }
 
     /// Observes a step while closing (object speed), then [`Monitor::observe`].

@@ -145,6 +145,17 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
         ),
         check(
             &perfect,
+            "object moved < 10 mm before the hand closed (approach, replans)".into(),
+            "perfect data",
+            1.0,
+            figure_test(
+                |r| r.object_shift_before_close_m >= 0.01,
+                |r| r.object_shift_before_close_m,
+                |v| format!("{:.1} mm", v * 1e3),
+            ),
+        ),
+        check(
+            &perfect,
             "every human VF matched by a robot VF (in at least 10 of every 12)".into(),
             "perfect data",
             10.0 / 12.0,

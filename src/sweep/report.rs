@@ -225,7 +225,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume,close_clearance_mm");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume,close_clearance_mm,object_shift_before_close_mm");
     let checked = records.iter().any(|r| r.half_timestep.is_some());
     if checked {
         s.push_str(",half_dt_survives,half_dt_outcome,half_dt_fingers,half_dt_vfs,half_dt_position_error_mm,half_dt_orientation_error_deg");
@@ -300,7 +300,12 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
             opt(r.epsilon, 5),
             r.gws_volume.map(|v| format!("{v:.4e}")).unwrap_or_default()
         );
-        let _ = write!(s, ",{:.2}", r.close_clearance_m * 1e3);
+        let _ = write!(
+            s,
+            ",{:.2},{:.3}",
+            r.close_clearance_m * 1e3,
+            r.object_shift_before_close_m * 1e3
+        );
         if checked {
             match &r.half_timestep {
                 Some(h) => {
@@ -388,6 +393,18 @@ pub fn report_md(
     if !misses.is_empty() {
         misses.sort_by(f32::total_cmp);
         let _ = writeln!(s, "The {} misses and pushes ended {:.1} mm (median; {:.1} to {:.1}) from the object: the smallest hand–object distance at the end of closing, `close_clearance_mm` in trials.csv.\n", misses.len(), misses[misses.len() / 2], misses[0], misses[misses.len() - 1]);
+    }
+    let shoved: Vec<&TrialRecord> = records
+        .iter()
+        .filter(|r| r.object_shift_before_close_m >= 0.01)
+        .collect();
+    if let Some(most) = shoved.iter().max_by(|a, b| {
+        a.object_shift_before_close_m
+            .total_cmp(&b.object_shift_before_close_m)
+    }) {
+        let held = shoved.iter().filter(|r| r.outcome == Outcome::Held).count();
+        let unsensed = shoved.iter().filter(|r| r.first_touch.is_empty()).count();
+        let _ = writeln!(s, "{} of {} trials moved the object 10 mm or more before the hand closed, on the approach or its replans ({held} of them then held it; {unsensed} sensed no touch on the way; largest {:.1} mm, `{}`). Their VF errors are taken where the object ended, but the grasp was made on a shoved object: `object_shift_before_close_mm` in trials.csv; `graspmap run` names the link that touched it first.\n", shoved.len(), records.len(), most.object_shift_before_close_m * 1e3, most.plan.id);
     }
     if climbed > 0 {
         let _ = writeln!(s, "Of the {} held trials, {climbed} are flagged `object_climbed`: the object rose more than 5 mm beyond the lift, creeping up against the squeezing hand (a solver artifact at few iterations, docs/convergence.md) — read those holds with care.\n", held.len());

@@ -74,6 +74,10 @@ pub struct TrialRecord {
     pub object_shift_close_m: f32,
     /// The object's largest speed while the hand closed, m/s.
     pub object_peak_speed_close_m_s: f32,
+    /// How far the object moved before the hand closed (approach and replans), m: a shove the
+    /// sensors did not feel.
+    #[serde(default)]
+    pub object_shift_before_close_m: f32,
     /// Largest wrist force the arm applied, N.
     pub peak_wrist_force_n: f32,
     /// Largest wrist torque the arm applied, N·m.
@@ -289,6 +293,7 @@ impl TrialRecord {
                     max_penetration_m: phys.max_penetration_m.values().copied().fold(0.0, f32::max),
                     object_shift_close_m: phys.object_displacement_close_m,
                     object_peak_speed_close_m_s: phys.object_peak_speed_close_m_s,
+                    object_shift_before_close_m: phys.object_displacement_before_close_m,
                     peak_wrist_force_n: phys.peak_wrist_force_n,
                     peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
                     start_penetration_m: phys.start_penetration_m,
@@ -344,6 +349,7 @@ impl TrialRecord {
             max_penetration_m: 0.0,
             object_shift_close_m: 0.0,
             object_peak_speed_close_m_s: 0.0,
+            object_shift_before_close_m: 0.0,
             peak_wrist_force_n: 0.0,
             peak_wrist_torque_nm: 0.0,
             start_penetration_m: 0.0,
