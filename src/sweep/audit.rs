@@ -74,6 +74,15 @@ fn figure_test<'a>(
     Box::new(move |r| failed(r).or_else(|| bad(r).then(|| (value(r) as f64, show(value(r))))))
 }
 
+/// A test that the object moved less than 10 mm, by the record's figure `shift` (m).
+fn moved_under_10_mm(shift: fn(&TrialRecord) -> f32) -> Test<'static> {
+    figure_test(
+        move |r| shift(r) >= 0.01,
+        shift,
+        |v| format!("{:.1} mm", v * 1e3),
+    )
+}
+
 /// Runs every check. `sim_of` gives a record's simulation parameters (the arm's limits: the
 /// sweep's, with the record's grid values); the criteria name the first record's. Failed records
 /// (could not be run) count as violations of every criterion they apply to.
@@ -137,22 +146,14 @@ pub fn audit(records: &[TrialRecord], sim_of: &dyn Fn(&TrialRecord) -> SimParams
             "object moved < 10 mm while the hand closed".into(),
             "perfect data",
             1.0,
-            figure_test(
-                |r| r.object_shift_close_m >= 0.01,
-                |r| r.object_shift_close_m,
-                |v| format!("{:.1} mm", v * 1e3),
-            ),
+            moved_under_10_mm(|r| r.object_shift_close_m),
         ),
         check(
             &perfect,
             "object moved < 10 mm before the hand closed (approach, replans)".into(),
             "perfect data",
             1.0,
-            figure_test(
-                |r| r.object_shift_before_close_m >= 0.01,
-                |r| r.object_shift_before_close_m,
-                |v| format!("{:.1} mm", v * 1e3),
-            ),
+            moved_under_10_mm(|r| r.object_shift_before_close_m),
         ),
         check(
             &perfect,
