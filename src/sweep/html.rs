@@ -431,7 +431,7 @@ pub fn write_report_html<W: Write>(
         }
         let _ = writeln!(
             s,
-            "<p>Preshape <code>{}</code>, approach {}, first touch {}, replans {}{}; real fingers in contact: {}. Hold: {}. Peak wrist force {:.1} N, peak fixture force {:.1} N, max penetration {:.1} mm, object shift during closing {:.1} mm.</p>",
+            "<p>Preshape <code>{}</code>, approach {}, first touch {}, replans {}{}; real fingers in contact: {}. Hold: {}. Peak wrist force {:.1} N, peak fixture force {:.1} N, max penetration {:.1} mm, object shift before closing {:.1} mm and during closing {:.1} mm.</p>",
             esc(&r.preshape),
             esc(&r.approach),
             esc(&r.first_touch),
@@ -445,6 +445,7 @@ pub fn write_report_html<W: Write>(
             r.peak_wrist_force_n,
             r.peak_fixture_force_n,
             r.max_penetration_m * 1e3,
+            r.object_shift_before_close_m * 1e3,
             r.object_shift_close_m * 1e3
         );
         if let Some(e) = &r.error {
