@@ -338,6 +338,39 @@ fn the_report_counts_what_it_averages() {
     assert_eq!(total_scored as usize, scored);
     let total_missed: usize = summary["outcomes"]["missed"].as_u64().unwrap_or(0) as usize;
     assert_eq!(total_missed, missed);
+    // Each row counts the trials that shoved the object 10 mm or more before closing, as
+    // trials.csv gives their shifts; a record made to have shoved is counted in its row.
+    for r in summary["rows"].as_array().unwrap() {
+        let shoved = rows
+            .iter()
+            .filter(|t| t[col("condition")] == r["condition"].as_str().unwrap())
+            .filter(|t| {
+                t[col("object_shift_before_close_mm")]
+                    .parse::<f64>()
+                    .unwrap()
+                    >= 10.0
+            })
+            .count();
+        assert_eq!(r["shoved_before_close"], shoved, "{r}");
+    }
+    assert!(
+        md.contains("| failed | shoved before closing | position error (mm) |"),
+        "{md}"
+    );
+    let mut records = graspmap::sweep::compare::read_records(&d).unwrap();
+    let before = graspmap::sweep::report::summarize(&records);
+    let r = (records.iter_mut())
+        .find(|r| r.plan.class == "rho50mm" && !r.shoved_before_close())
+        .unwrap();
+    r.object_shift_before_close_m = 0.0234;
+    let after = graspmap::sweep::report::summarize(&records);
+    let row = |rows: &[graspmap::sweep::report::SummaryRow]| {
+        rows.iter()
+            .find(|r| r.condition == "rho50mm")
+            .unwrap()
+            .shoved_before_close
+    };
+    assert_eq!(row(&after), row(&before) + 1);
     // The rho row of the figure names n/total for its slot.
     let rho = summary["rows"]
         .as_array()

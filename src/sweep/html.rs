@@ -261,20 +261,7 @@ pub fn write_report_html<W: Write>(
         if grid {
             heads.push("parameters");
         }
-        heads.extend([
-            "scored/trials",
-            "missed",
-            "pushed away",
-            "dropped",
-            "arm limit",
-            "failed",
-            "position error (mm)",
-            "orientation error (deg)",
-            "VFs robot/human",
-            "unmatched human VFs",
-            "replans",
-            "hold",
-        ]);
+        heads.extend(super::report::ROW_HEADS);
         for h in heads {
             let _ = write!(s, "<th>{}</th>", esc(h));
         }

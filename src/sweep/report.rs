@@ -74,6 +74,10 @@ pub struct SummaryRow {
     pub unresolved: Option<usize>,
     /// Failed trials.
     pub failed: usize,
+    /// Trials that moved the object 10 mm or more before the hand closed (approach, replans):
+    /// [`TrialRecord::shoved_before_close`].
+    #[serde(default)]
+    pub shoved_before_close: usize,
     /// Trials by outcome (`held`, `dropped`, `grasped`, `missed`, `pushed_away`, `arm_limit`,
     /// `failed`).
     pub outcomes: BTreeMap<String, usize>,
@@ -180,6 +184,7 @@ pub fn summarize(records: &[TrialRecord]) -> Vec<SummaryRow> {
                 scored: pos.len(),
                 unresolved,
                 failed: rs.len() - ok.len(),
+                shoved_before_close: ok.iter().filter(|r| r.shoved_before_close()).count(),
                 outcomes,
                 position_error_mm: stat(&pos),
                 orientation_error_deg: stat(&ori),
@@ -394,10 +399,7 @@ pub fn report_md(
         misses.sort_by(f32::total_cmp);
         let _ = writeln!(s, "The {} misses and pushes ended {:.1} mm (median; {:.1} to {:.1}) from the object: the smallest hand–object distance at the end of closing, `close_clearance_mm` in trials.csv.\n", misses.len(), misses[misses.len() / 2], misses[0], misses[misses.len() - 1]);
     }
-    let shoved: Vec<&TrialRecord> = records
-        .iter()
-        .filter(|r| r.object_shift_before_close_m >= 0.01)
-        .collect();
+    let shoved: Vec<&TrialRecord> = records.iter().filter(|r| r.shoved_before_close()).collect();
     if let Some(most) = shoved.iter().max_by(|a, b| {
         a.object_shift_before_close_m
             .total_cmp(&b.object_shift_before_close_m)
@@ -425,11 +427,8 @@ pub fn report_md(
         } else {
             ("", "")
         };
-        let _ = writeln!(s, "| hand | grasp |{pc} scored/trials | missed | pushed away | dropped | arm limit | failed | position error (mm) | orientation error (deg) | VFs robot/human | unmatched human VFs | replans | hold |");
-        let _ = writeln!(
-            s,
-            "|---|---|{pd}---|---|---|---|---|---|---|---|---|---|---|---|"
-        );
+        let _ = writeln!(s, "| hand | grasp |{pc} {} |", ROW_HEADS.join(" | "));
+        let _ = writeln!(s, "|---|---|{pd}{}", "---|".repeat(ROW_HEADS.len()));
         for r in rows.iter().filter(|r| r.condition == c) {
             let _ = writeln!(s, "{}", report_row(r, grid));
         }
@@ -444,6 +443,24 @@ pub fn report_md(
     );
     s
 }
+
+/// The columns of a report row after hand, grasp and (with a grid) parameters, as
+/// [`report_row`] fills them (report.md and report.html).
+pub(crate) const ROW_HEADS: [&str; 13] = [
+    "scored/trials",
+    "missed",
+    "pushed away",
+    "dropped",
+    "arm limit",
+    "failed",
+    "shoved before closing",
+    "position error (mm)",
+    "orientation error (deg)",
+    "VFs robot/human",
+    "unmatched human VFs",
+    "replans",
+    "hold",
+];
 
 pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
     let st = |x: &Stat| match (x.mean, x.std, x.min, x.max) {
@@ -465,7 +482,7 @@ pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
     };
     let n = |k: &str| r.outcomes.get(k).copied().unwrap_or(0);
     format!(
-        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
+        "| {} | {} {} |{} {}/{} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1}/{} | {} | {:.2} | {} |",
         r.hand,
         r.grasp,
         r.grasp_label,
@@ -484,6 +501,7 @@ pub(crate) fn report_row(r: &SummaryRow, grid: bool) -> String {
         n("dropped"),
         n("arm_limit"),
         r.failed,
+        r.shoved_before_close,
         st(&r.position_error_mm),
         st(&r.orientation_error_deg),
         r.robot_vfs_mean,

@@ -6,6 +6,10 @@ use super::{Stage, Status, TrialOutcome};
 use crate::execute::TrialSpec;
 use serde::{Deserialize, Serialize};
 
+/// An object moved this far (m) or more before the hand closed was shoved on the approach:
+/// counted by the report, and forbidden under perfect data by the audit.
+pub const SHOVED_BEFORE_CLOSE_M: f32 = 0.01;
+
 /// A trial's outcome, flattened.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TrialRecord {
@@ -313,6 +317,11 @@ impl TrialRecord {
             r.error = Some(reason.clone());
         }
         r
+    }
+
+    /// Whether the object moved [`SHOVED_BEFORE_CLOSE_M`] or more before the hand closed.
+    pub fn shoved_before_close(&self) -> bool {
+        self.object_shift_before_close_m >= SHOVED_BEFORE_CLOSE_M
     }
 
     /// A record with the outcome's identity and no results.
