@@ -303,6 +303,12 @@ fn the_report_counts_what_it_averages() {
                 "{r:?}"
             );
         }
+        // Only a miss never touched the object; every other trial names the link that did first.
+        assert_eq!(
+            r[col("first_object_link")].is_empty(),
+            r[outcome] == "missed",
+            "{r:?}"
+        );
         // A push is a touch: the hand exerted force on the object before losing it.
         if r[outcome] == "pushed_away" {
             let f: f64 = r[col("peak_object_force_n")].parse().unwrap();

@@ -117,8 +117,7 @@ fn param_grid_sweep_names_groups_and_changes_the_physics() {
     let csv = std::fs::read_to_string(a.join("trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header
-            .ends_with(",gws_volume,close_clearance_mm,object_shift_before_close_mm,hand_friction"),
+        header.ends_with(",object_shift_before_close_mm,first_object_link,hand_friction"),
         "{header}"
     );
     assert!(

@@ -82,6 +82,10 @@ pub struct TrialRecord {
     /// sensors did not feel.
     #[serde(default)]
     pub object_shift_before_close_m: f32,
+    /// The hand link that touched the object first (ground truth; `first_touch` is what the
+    /// sensors felt first), empty if none did.
+    #[serde(default)]
+    pub first_object_link: String,
     /// Largest wrist force the arm applied, N.
     pub peak_wrist_force_n: f32,
     /// Largest wrist torque the arm applied, N·m.
@@ -298,6 +302,9 @@ impl TrialRecord {
                     object_shift_close_m: phys.object_displacement_close_m,
                     object_peak_speed_close_m_s: phys.object_peak_speed_close_m_s,
                     object_shift_before_close_m: phys.object_displacement_before_close_m,
+                    first_object_link: (phys.first_object_contact.as_ref())
+                        .map(|(link, _)| link.clone())
+                        .unwrap_or_default(),
                     peak_wrist_force_n: phys.peak_wrist_force_n,
                     peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
                     start_penetration_m: phys.start_penetration_m,
@@ -359,6 +366,7 @@ impl TrialRecord {
             object_shift_close_m: 0.0,
             object_peak_speed_close_m_s: 0.0,
             object_shift_before_close_m: 0.0,
+            first_object_link: String::new(),
             peak_wrist_force_n: 0.0,
             peak_wrist_torque_nm: 0.0,
             start_penetration_m: 0.0,
