@@ -154,14 +154,16 @@ pub enum Command {
     /// Re-simulate a logged trial from the log alone; --verify compares every message bit for
     /// bit and reports the first divergence (exit 1 on a difference).
     Replay(ReplayArgs),
-    /// Export a logged trial's joint traces or contacts as CSV or JSON (stdout).
+    /// Export a logged trial's joint traces, contacts or wrist force/torque as CSV or JSON
+    /// (stdout).
     Export {
         /// MCAP log.
         log: PathBuf,
         /// Trial id (checked if given).
         #[arg(long)]
         trial: Option<String>,
-        /// joints or contacts.
+        /// joints, contacts or wrist (the wrist sensor: force, torque, the guard's departure
+        /// from its tare).
         #[arg(long, default_value = "joints")]
         what: String,
         /// csv or json.

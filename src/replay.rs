@@ -439,17 +439,17 @@ pub fn export(log: &TrialLog, what: &str, format: &str) -> Result<String> {
         .iter()
         .filter(|m| {
             m.topic
-                == if what == "contacts" {
-                    "/contacts"
-                } else {
-                    "/joint_states"
+                == match what {
+                    "contacts" => "/contacts",
+                    "wrist" => "/wrist",
+                    _ => "/joint_states",
                 }
         })
         .filter_map(|m| serde_json::from_slice(&m.data).ok())
         .collect();
-    if !matches!(what, "joints" | "contacts") || !matches!(format, "csv" | "json") {
+    if !matches!(what, "joints" | "contacts" | "wrist") || !matches!(format, "csv" | "json") {
         return Err(Error::Usage(format!(
-            "export: --what joints|contacts and --format csv|json (got {what}, {format})"
+            "export: --what joints|contacts|wrist and --format csv|json (got {what}, {format})"
         )));
     }
     if format == "json" {
@@ -474,6 +474,25 @@ pub fn export(log: &TrialLog, what: &str, format: &str) -> Result<String> {
                 .map(|a| a.iter().map(|x| x.to_string()).collect())
                 .unwrap_or_default();
             s.push_str(&format!("{},{}\n", m["t"], q.join(",")));
+        }
+    } else if what == "wrist" {
+        s.push_str("t,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,departure_n\n");
+        for m in &msgs {
+            let a = |k: &str, i: usize| m[k][i].to_string();
+            s.push_str(&format!(
+                "{},{},{},{},{},{},{},{}\n",
+                m["t"],
+                a("force", 0),
+                a("force", 1),
+                a("force", 2),
+                a("torque", 0),
+                a("torque", 1),
+                a("torque", 2),
+                m["departure_n"]
+                    .as_f64()
+                    .map(|v| v.to_string())
+                    .unwrap_or_default()
+            ));
         }
     } else {
         s.push_str("t,link,finger,x,y,z,nx,ny,nz,force_n\n");

@@ -466,6 +466,7 @@ fn the_foxglove_layout_names_only_panels_it_configures_and_topics_a_log_has() {
     };
     assert!(first("/joint_states")["position"][0].is_number());
     assert!(first("/tactile/palm")["total_n"].is_number());
+    assert!(first("/wrist")["departure_n"].is_number());
     assert!(first("/vf")["comparison"].is_object());
 }
 

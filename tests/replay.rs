@@ -439,6 +439,45 @@ fn what_if_replay_records_the_change_and_export_works() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert!(!v[0]["contacts"].as_array().unwrap().is_empty());
+    // The wrist sensor: one row per trace sample; the departure is |force - tare|, and the
+    // settled hand reads its weight (tare) before the approach.
+    let (code, csv, _) = graspmap_in(d, &["export", l.to_str().unwrap(), "--what", "wrist"]);
+    assert_eq!(code, 0);
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|r| r.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!(
+        csv.starts_with("t,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,departure_n\n") && rows.len() == n,
+        "{} rows for {n} trace samples: {csv}",
+        rows.len()
+    );
+    let trial_msg = read_log(l)
+        .unwrap()
+        .messages
+        .into_iter()
+        .find(|m| m.topic == "/trial")
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&trial_msg.data).unwrap();
+    let tare: Vec<f64> = (0..3)
+        .map(|i| v["trial"]["execution"]["wrist_tare"][i].as_f64().unwrap())
+        .collect();
+    for r in &rows {
+        let f = (0..3)
+            .map(|i| (r[i + 1] - tare[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            (f - r[7]).abs() < 1e-3,
+            "departure {} vs |f - tare| {f}",
+            r[7]
+        );
+    }
+    assert!(
+        rows[0][3] > 10.0 && rows.iter().any(|r| r[7] > 1.0),
+        "{csv}"
+    );
     let (code, text, _) = graspmap_in(d, &["inspect", l.to_str().unwrap()]);
     assert_eq!(code, 0);
     assert!(

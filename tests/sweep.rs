@@ -74,7 +74,9 @@ fn small_sweep_writes_valid_self_contained_mcap() {
             assert_eq!(counts.get(one), Some(&1), "{}: {one}", p.display());
         }
         assert!(
-            counts["/joint_states"] > 50 && counts["/joint_states"] == counts["/tactile/palm"],
+            counts["/joint_states"] > 50
+                && counts["/joint_states"] == counts["/tactile/palm"]
+                && counts["/joint_states"] == counts["/wrist"],
             "{}: {counts:?}",
             p.display()
         );

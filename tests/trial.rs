@@ -545,3 +545,56 @@ fn with_perfect_data_every_human_vf_is_matched_in_ten_of_twelve() {
         matched.len()
     );
 }
+
+/// The wrist force/torque sensor is in every trace sample (and so in the `/wrist` channel):
+/// zeroed on the settled hand's weight, it weighs the can the hand holds at the top of the lift.
+#[test]
+fn the_wrist_sensor_weighs_the_hand_then_the_held_can() {
+    let models = repo_models(&["barrett".to_string()], &["large_diameter".to_string()]);
+    let spec = TrialSpec::single("barrett", "large_diameter", ObjectError::NONE, 0, true);
+    let p = Params::default();
+    let o = graspmap::trial::run(&models, &spec, &p).unwrap();
+    let t = o.trial.as_ref().unwrap();
+    assert!(
+        t.hold.as_ref().unwrap().held,
+        "the perfect-data can is held"
+    );
+    let g = p.sim.gravity;
+    let hand_mass: f32 = models.hands["barrett"]
+        .tree
+        .links
+        .iter()
+        .filter_map(|l| l.inertial.as_ref().map(|i| i.mass))
+        .sum();
+    let can_mass = models.scenes["large_diameter"].object.mass;
+    let tare = t.execution.as_ref().unwrap().wrist_tare.expect("a tare");
+    assert_close(
+        tare[2],
+        hand_mass * g,
+        0.02 * hand_mass * g,
+        "tare = the hand's weight",
+    );
+    // The last 0.2 s of the dwell at the top: hand and can hang still on the wrist.
+    let end = t.trace.last().unwrap().joints.t;
+    let top: Vec<f32> = t
+        .trace
+        .iter()
+        .filter(|s| s.joints.t > end - 0.2)
+        .map(|s| s.wrist_force[2] - tare[2])
+        .collect();
+    assert!(top.len() >= 10, "{} samples", top.len());
+    let mean = top.iter().sum::<f32>() / top.len() as f32;
+    assert_close(
+        mean,
+        can_mass * g,
+        0.1 * can_mass * g,
+        "the held can's weight",
+    );
+    // Before the approach the reading is the tare.
+    let first = &t.trace[0];
+    assert!(
+        first.wrist_force[2] > 0.9 * hand_mass * g,
+        "{:?}",
+        first.wrist_force
+    );
+}

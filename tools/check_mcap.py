@@ -9,7 +9,7 @@ import sys
 from mcap.reader import make_reader
 import jsonschema
 
-CHANNELS = {"/trial", "/joint_states", "/contacts", "/tactile/palm", "/vf", "/events", "/tf", "/scene"}
+CHANNELS = {"/trial", "/joint_states", "/contacts", "/tactile/palm", "/wrist", "/vf", "/events", "/tf", "/scene"}
 
 
 def check(path):

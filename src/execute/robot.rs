@@ -173,6 +173,14 @@ pub struct TraceSample {
     pub object: Option<crate::math::PoseRecord>,
     /// Per-cell palm-pad normal force, N.
     pub palm_cells: Vec<f32>,
+    /// The wrist force/torque sensor: force (N) and torque about the wrist (N·m) the arm
+    /// applies to the hand, world frame, raw (the hand's weight included; the guard subtracts
+    /// [`Execution::wrist_tare`]).
+    #[serde(default)]
+    pub wrist_force: [f32; 3],
+    /// See `wrist_force`.
+    #[serde(default)]
+    pub wrist_torque: [f32; 3],
 }
 
 fn identity_xyzw() -> [f32; 4] {
@@ -267,12 +275,15 @@ impl<'a> RobotIo<'a> {
 fn trace_sample(hand: &HandModel, w: &SimWorld, contacts: &[Touching]) -> TraceSample {
     let wrist = w.wrist_pose();
     let q = wrist.rotation;
+    let (f, tq) = w.wrist_wrench();
     TraceSample {
         joints: sample(hand, w),
         wrist: crate::math::arr(wrist.translation),
         wrist_xyzw: [q.x, q.y, q.z, q.w],
         object: Some(w.object_pose().into()),
         palm_cells: pad_cells(hand, hand.palm_pad, contacts),
+        wrist_force: crate::math::arr(f),
+        wrist_torque: crate::math::arr(tq),
     }
 }
 
@@ -362,6 +373,10 @@ pub struct Execution {
     /// `wrist_guard_n` (time s, force departure N).
     #[serde(default)]
     pub wrist_stop: Option<(f32, f32)>,
+    /// The wrist force the guard was zeroed on (the settled hand's weight, world, N): a
+    /// guarded move compares the wrist force with this.
+    #[serde(default)]
+    pub wrist_tare: Option<[f32; 3]>,
 }
 
 fn palm_pose_to_base(hand: &HandModel, world_t_palm: Pose) -> Pose {
@@ -587,6 +602,7 @@ pub fn execute(
             .map(|(j, v)| (hand.tree.joint_ref(*j).name.clone(), *v))
             .collect(),
         wrist_stop,
+        wrist_tare: Some(crate::math::arr(tare.0)),
     })
 }
 

@@ -22,7 +22,7 @@ use std::collections::BTreeMap;
 pub const RAPIER_VERSION: &str = "0.36.1";
 
 /// Schemas by name, as shipped in docs/schemas.
-pub const SCHEMAS: [(&str, &str); 8] = [
+pub const SCHEMAS: [(&str, &str); 9] = [
     (
         "graspmap.Trial",
         include_str!("../../docs/schemas/graspmap.Trial.json"),
@@ -38,6 +38,10 @@ pub const SCHEMAS: [(&str, &str); 8] = [
     (
         "graspmap.Tactile",
         include_str!("../../docs/schemas/graspmap.Tactile.json"),
+    ),
+    (
+        "graspmap.Wrench",
+        include_str!("../../docs/schemas/graspmap.Wrench.json"),
     ),
     (
         "graspmap.Vf",
@@ -58,11 +62,12 @@ pub const SCHEMAS: [(&str, &str); 8] = [
 ];
 
 /// Topics and their schema names.
-pub const CHANNELS: [(&str, &str); 8] = [
+pub const CHANNELS: [(&str, &str); 9] = [
     ("/trial", "graspmap.Trial"),
     ("/joint_states", "graspmap.JointStates"),
     ("/contacts", "graspmap.Contacts"),
     ("/tactile/palm", "graspmap.Tactile"),
+    ("/wrist", "graspmap.Wrench"),
     ("/vf", "graspmap.Vf"),
     ("/events", "graspmap.Event"),
     ("/tf", "foxglove.FrameTransforms"),
@@ -380,14 +385,15 @@ fn put_scene(
     log.put("/tf", 0.0, &json!({ "transforms": fixture_tf }))
 }
 
-/// Per trace sample: joint states, palm-pad cells, every link frame (FK from the joint values
-/// and the measured wrist pose) and the object's frame.
+/// Per trace sample: joint states, palm-pad cells, the wrist sensor, every link frame (FK from
+/// the joint values and the measured wrist pose) and the object's frame.
 fn put_trace(
     log: &mut Log,
     hand: &crate::model::HandModel,
     t: &crate::execute::Trial,
 ) -> Result<()> {
     let names: Vec<String> = hand.tree.joints.iter().map(|j| j.name.clone()).collect();
+    let tare = t.execution.as_ref().and_then(|x| x.wrist_tare);
     for s in &t.trace {
         let tt = s.joints.t;
         log.put(
@@ -399,6 +405,12 @@ fn put_trace(
             "/tactile/palm",
             tt,
             &json!({ "timestamp": ts(tt), "t": tt, "pad": hand.pads[hand.palm_pad].name, "cells": s.palm_cells, "total_n": s.palm_cells.iter().sum::<f32>() }),
+        )?;
+        let departure = tare.map(|z| (Vec3::from(s.wrist_force) - Vec3::from(z)).length());
+        log.put(
+            "/wrist",
+            tt,
+            &json!({ "timestamp": ts(tt), "t": tt, "frame_id": "world", "force": s.wrist_force, "torque": s.wrist_torque, "departure_n": departure }),
         )?;
         let q = s.wrist_xyzw;
         let base = Pose::from_parts(Vec3::from(s.wrist), Quat::from_xyzw(q[0], q[1], q[2], q[3]));

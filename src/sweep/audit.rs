@@ -74,10 +74,11 @@ fn figure_test<'a>(
     Box::new(move |r| failed(r).or_else(|| bad(r).then(|| (value(r) as f64, show(value(r))))))
 }
 
-/// A test that the object moved less than 10 mm, by the record's figure `shift` (m).
+/// A test that the object moved less than 10 mm (the bound while closing, and what the
+/// report calls shoved before closing), by the record's figure `shift` (m).
 fn moved_under_10_mm(shift: fn(&TrialRecord) -> f32) -> Test<'static> {
     figure_test(
-        move |r| shift(r) >= 0.01,
+        move |r| shift(r) >= crate::trial::record::SHOVED_BEFORE_CLOSE_M,
         shift,
         |v| format!("{:.1} mm", v * 1e3),
     )
