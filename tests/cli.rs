@@ -881,6 +881,9 @@ fn an_unsensed_shove_before_closing_is_reported() {
         "{out}"
     );
     assert!(out.contains("first touched by f1_prox at t = "), "{out}");
+    // The wrist felt the can push back, but less than its 30 N guard.
+    let felt = number_after(&out, "wrist sensor on the approaches: at most");
+    assert!(felt > 1.0 && felt < 30.0, "{out}");
     let out = run_barrett("large_diameter", "0");
     assert!(out.contains("first contact: palm_pad (palm)"), "{out}");
     assert!(

@@ -377,6 +377,10 @@ pub struct Execution {
     /// guarded move compares the wrist force with this.
     #[serde(default)]
     pub wrist_tare: Option<[f32; 3]>,
+    /// The largest departure of the wrist force from its tare over every step of the
+    /// approaches (the guard's quantity, N; retreats not included): how near the guard came.
+    #[serde(default)]
+    pub approach_peak_wrist_departure_n: f32,
 }
 
 fn palm_pose_to_base(hand: &HandModel, world_t_palm: Pose) -> Pose {
@@ -471,6 +475,7 @@ pub fn execute(
     // Tare the wrist sensor on the settled hand (its weight), as a real F/T sensor is.
     let tare = io.wrist_wrench();
     let mut wrist_stop = None;
+    let mut peak_departure = 0.0f32;
     let mut senses = io.tare_senses(task.known_fixtures.clone());
     let mut first_touch = None;
     let mut replans = Vec::new();
@@ -517,6 +522,7 @@ pub fn execute(
             // located from the wrist wrench (where no tactile pad felt it); otherwise stop here.
             let (f, tq) = io.wrist_wrench();
             let (df, dtq) = (f - tare.0, tq - tare.1);
+            peak_departure = peak_departure.max(df.length());
             if df.length() > cp.wrist_guard_n {
                 if entry.volar {
                     let p = ft_contact_point(io.wrist(), df, dtq, at(pos).translation);
@@ -603,6 +609,7 @@ pub fn execute(
             .collect(),
         wrist_stop,
         wrist_tare: Some(crate::math::arr(tare.0)),
+        approach_peak_wrist_departure_n: peak_departure,
     })
 }
 

@@ -726,6 +726,17 @@ pub fn describe(t: &Trial) -> String {
         "  arm: peak wrist force {:.1} N, torque {:.2} N·m",
         ph.peak_wrist_force_n, ph.peak_wrist_torque_nm
     );
+    if let Some(x) = &t.execution {
+        let _ = writeln!(
+            s,
+            "  wrist sensor on the approaches: at most {:.1} N from its tare (the guard's quantity){}",
+            x.approach_peak_wrist_departure_n,
+            match x.wrist_stop {
+                Some((t_s, f)) => format!("; guarded stop at t = {t_s:.2} s ({f:.1} N)"),
+                None => String::new(),
+            }
+        );
+    }
     if ph.start_penetration_m > crate::model::scene::START_PENETRATION_TOL_M {
         let _ = writeln!(
             s,
