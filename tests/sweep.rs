@@ -311,6 +311,10 @@ fn the_report_counts_what_it_averages() {
             r[outcome] == "missed",
             "{r:?}"
         );
+        // The wrist sensor feels at least the hand's own inertia as the approach speeds up
+        // (1.4 kg × 1.5 m/s²), measured every step.
+        let felt: f64 = r[col("approach_wrist_departure_n")].parse().unwrap();
+        assert!(felt > 1.5, "{r:?}");
         // A push is a touch: the hand exerted force on the object before losing it.
         if r[outcome] == "pushed_away" {
             let f: f64 = r[col("peak_object_force_n")].parse().unwrap();

@@ -117,7 +117,9 @@ fn param_grid_sweep_names_groups_and_changes_the_physics() {
     let csv = std::fs::read_to_string(a.join("trials.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header.ends_with(",object_shift_before_close_mm,first_object_link,hand_friction"),
+        header.ends_with(
+            ",object_shift_before_close_mm,first_object_link,approach_wrist_departure_n,hand_friction"
+        ),
         "{header}"
     );
     assert!(

@@ -230,7 +230,7 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume,close_clearance_mm,object_shift_before_close_mm,first_object_link");
+    let mut s = String::from("index,id,hand,scene,grasp,condition,class,rho_m,beta_deg,yaw_deg,repeat,seed,status,error,preshape,volar,approach,first_touch,replans,bound_hit,palm_contact,fingers,held,object_rise_mm,robot_vfs,human_vfs,position_error_mm,orientation_error_deg,unmatched_human,c_eff_robot,flags,sim_time_s,steps,outcome,peak_object_force_n,peak_fixture_force_n,max_penetration_mm,object_shift_close_mm,object_peak_speed_close_m_s,peak_wrist_force_n,peak_wrist_torque_nm,start_penetration_mm,epsilon,gws_volume,close_clearance_mm,object_shift_before_close_mm,first_object_link,approach_wrist_departure_n");
     let checked = records.iter().any(|r| r.half_timestep.is_some());
     if checked {
         s.push_str(",half_dt_survives,half_dt_outcome,half_dt_fingers,half_dt_vfs,half_dt_position_error_mm,half_dt_orientation_error_deg");
@@ -307,10 +307,11 @@ pub fn trials_csv(records: &[TrialRecord]) -> String {
         );
         let _ = write!(
             s,
-            ",{:.2},{:.3},{}",
+            ",{:.2},{:.3},{},{:.3}",
             r.close_clearance_m * 1e3,
             r.object_shift_before_close_m * 1e3,
-            q(&r.first_object_link)
+            q(&r.first_object_link),
+            r.approach_wrist_departure_n
         );
         if checked {
             match &r.half_timestep {

@@ -86,6 +86,10 @@ pub struct TrialRecord {
     /// sensors felt first), empty if none did.
     #[serde(default)]
     pub first_object_link: String,
+    /// The largest departure of the wrist sensor from its tare on the approaches, N (what the
+    /// guard compares with `wrist_guard_n`; 0 for the human reference).
+    #[serde(default)]
+    pub approach_wrist_departure_n: f32,
     /// Largest wrist force the arm applied, N.
     pub peak_wrist_force_n: f32,
     /// Largest wrist torque the arm applied, N·m.
@@ -305,6 +309,8 @@ impl TrialRecord {
                     first_object_link: (phys.first_object_contact.as_ref())
                         .map(|(link, _)| link.clone())
                         .unwrap_or_default(),
+                    approach_wrist_departure_n: (t.execution.as_ref())
+                        .map_or(0.0, |x| x.approach_peak_wrist_departure_n),
                     peak_wrist_force_n: phys.peak_wrist_force_n,
                     peak_wrist_torque_nm: phys.peak_wrist_torque_nm,
                     start_penetration_m: phys.start_penetration_m,
@@ -367,6 +373,7 @@ impl TrialRecord {
             object_peak_speed_close_m_s: 0.0,
             object_shift_before_close_m: 0.0,
             first_object_link: String::new(),
+            approach_wrist_departure_n: 0.0,
             peak_wrist_force_n: 0.0,
             peak_wrist_torque_nm: 0.0,
             start_penetration_m: 0.0,
