@@ -415,8 +415,8 @@ fn what_if_replay_records_the_change_and_export_works() {
     );
     assert_eq!(code, 0);
     let rows = csv.lines().count();
-    let n = read_log(l)
-        .unwrap()
+    let logged = read_log(l).unwrap();
+    let n = logged
         .messages
         .iter()
         .filter(|m| m.topic == "/joint_states")
@@ -453,10 +453,9 @@ fn what_if_replay_records_the_change_and_export_works() {
         "{} rows for {n} trace samples: {csv}",
         rows.len()
     );
-    let trial_msg = read_log(l)
-        .unwrap()
+    let trial_msg = logged
         .messages
-        .into_iter()
+        .iter()
         .find(|m| m.topic == "/trial")
         .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&trial_msg.data).unwrap();

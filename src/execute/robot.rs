@@ -522,8 +522,9 @@ pub fn execute(
             // located from the wrist wrench (where no tactile pad felt it); otherwise stop here.
             let (f, tq) = io.wrist_wrench();
             let (df, dtq) = (f - tare.0, tq - tare.1);
-            peak_departure = peak_departure.max(df.length());
-            if df.length() > cp.wrist_guard_n {
+            let departure = df.length();
+            peak_departure = peak_departure.max(departure);
+            if departure > cp.wrist_guard_n {
                 if entry.volar {
                     let p = ft_contact_point(io.wrist(), df, dtq, at(pos).translation);
                     touch = Some(Touch {
@@ -531,12 +532,12 @@ pub fn execute(
                         link: "wrist".into(),
                         finger: "(wrist force)".into(),
                         point: crate::math::arr(p),
-                        force_n: df.length(),
+                        force_n: departure,
                         palm: false,
                         sensor: Sensor::Wrist,
                     });
                 } else {
-                    wrist_stop = Some((io.t(), df.length()));
+                    wrist_stop = Some((io.t(), departure));
                 }
                 break;
             }
