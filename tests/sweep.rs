@@ -501,34 +501,46 @@ fn every_shipped_sweep_loads_and_expands() {
 
 /// SPEC §3 for the published experiment's perfect-data trials: each of the 12 holds and its
 /// result survives halving the timestep (the audit's perfect-data row; Barrett Precision
-/// Disc's F1 missed the lid's rim at dt only when it closed to 1.38 rad).
+/// Disc's F1 missed the lid's rim at dt only when it closed to 1.38 rad). Read from the committed
+/// results/default/trials.csv, which `trial::default_results_regenerate_byte_identically` pins
+/// to what the code computes (the checked default sweep runs each of them at dt and dt/2), so
+/// the 12 trials are not simulated a second time here.
 #[test]
 fn every_perfect_data_result_survives_half_the_timestep() {
-    let d = setup("perfect_data_checked");
-    let mut spec = SweepSpec::default_spec();
-    spec.rho_m.clear();
-    spec.name = "perfect_data_checked".into();
-    assert!(spec.timestep_check && spec.include_no_error);
-    run_sweep(&cfg(spec.clone(), d.clone(), 2, false)).unwrap();
-    let records = graspmap::sweep::compare::read_records(&d).unwrap();
-    assert_eq!(records.len(), 12);
-    assert_eq!(records.len(), spec.trials().len());
-    let mut bad = vec![];
-    for r in &records {
-        let h = r.half_timestep.as_ref().unwrap();
-        if !(h.survives && r.held == Some(true)) {
-            bad.push(format!(
-                "{}: {:?} {:?} {:?} at dt, {:?} {:?} {:?} at dt/2",
-                r.plan.id,
-                r.outcome,
-                r.fingers,
-                r.position_error_mm,
-                h.outcome,
-                h.fingers,
-                h.position_error_mm
-            ));
-        }
-    }
+    let csv = std::fs::read_to_string(repo().join("results/default/trials.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let perfect: Vec<Vec<&str>> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[col("condition")] == "none")
+        .collect();
+    assert_eq!(perfect.len(), 12);
+    assert_eq!(
+        perfect.len(),
+        SweepSpec::default_spec()
+            .trials()
+            .iter()
+            .filter(|t| t.condition == "none")
+            .count()
+    );
+    let bad: Vec<String> = perfect
+        .iter()
+        .filter(|r| !(r[col("half_dt_survives")] == "true" && r[col("held")] == "true"))
+        .map(|r| {
+            let at = |n: &str| r[col(n)];
+            format!(
+                "{}: {} {} {} mm at dt, {} {} {} mm at dt/2",
+                at("id"),
+                at("outcome"),
+                at("fingers"),
+                at("position_error_mm"),
+                at("half_dt_outcome"),
+                at("half_dt_fingers"),
+                at("half_dt_position_error_mm")
+            )
+        })
+        .collect();
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
