@@ -507,28 +507,22 @@ fn every_shipped_sweep_loads_and_expands() {
 /// the 12 trials are not simulated a second time here.
 #[test]
 fn every_perfect_data_result_survives_half_the_timestep() {
-    let csv = std::fs::read_to_string(repo().join("results/default/trials.csv")).unwrap();
-    let mut lines = csv.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
-    let perfect: Vec<Vec<&str>> = lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|r| r[col("condition")] == "none")
-        .collect();
-    assert_eq!(perfect.len(), 12);
+    let t = DefaultPerfectData::read();
+    assert_eq!(t.rows.len(), 12);
     assert_eq!(
-        perfect.len(),
+        t.rows.len(),
         SweepSpec::default_spec()
             .trials()
             .iter()
-            .filter(|t| t.condition == "none")
+            .filter(|s| s.condition == "none")
             .count()
     );
-    let bad: Vec<String> = perfect
+    let bad: Vec<String> = t
+        .rows
         .iter()
-        .filter(|r| !(r[col("half_dt_survives")] == "true" && r[col("held")] == "true"))
+        .filter(|r| !(t.at(r, "half_dt_survives") == "true" && t.at(r, "held") == "true"))
         .map(|r| {
-            let at = |n: &str| r[col(n)];
+            let at = |n: &str| t.at(r, n);
             format!(
                 "{}: {} {} {} mm at dt, {} {} {} mm at dt/2",
                 at("id"),

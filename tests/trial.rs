@@ -522,24 +522,15 @@ fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
 /// the code computes.
 #[test]
 fn with_perfect_data_every_human_vf_is_matched_in_ten_of_twelve() {
-    let csv = std::fs::read_to_string(repo().join("results/default/trials.csv")).unwrap();
-    let mut lines = csv.lines();
-    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
-    let (cond, unmatched, scored) = (
-        col("condition"),
-        col("unmatched_human"),
-        col("position_error_mm"),
-    );
-    let perfect: Vec<Vec<&str>> = lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|r| r[cond] == "none")
-        .collect();
-    assert_eq!(perfect.len(), 12);
-    let matched: Vec<&str> = perfect
+    let t = DefaultPerfectData::read();
+    assert_eq!(t.rows.len(), 12);
+    let matched: Vec<&str> = t
+        .rows
         .iter()
-        .filter(|r| r[unmatched].is_empty() && !r[scored].is_empty())
-        .map(|r| r[col("id")])
+        .filter(|r| {
+            t.at(r, "unmatched_human").is_empty() && !t.at(r, "position_error_mm").is_empty()
+        })
+        .map(|r| t.at(r, "id"))
         .collect();
     assert!(
         matched.len() >= 10,

@@ -67,3 +67,32 @@ pub fn run_small_sweep(text: &str, out: &Path, logs: bool) {
     })
     .unwrap();
 }
+
+/// The perfect-data rows of the committed results/default/trials.csv (which
+/// `trial::default_results_regenerate_byte_identically` pins to what the code computes), with
+/// the header to find columns by name. Tests of what the default sweep came to read it here
+/// instead of simulating its trials a second time.
+pub struct DefaultPerfectData {
+    head: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl DefaultPerfectData {
+    pub fn read() -> Self {
+        let csv = std::fs::read_to_string(repo().join("results/default/trials.csv")).unwrap();
+        let mut lines = csv.lines();
+        let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let cond = head.iter().position(|h| h == "condition").unwrap();
+        let rows = lines
+            .map(|l| l.split(',').map(String::from).collect::<Vec<_>>())
+            .filter(|r| r[cond] == "none")
+            .collect();
+        DefaultPerfectData { head, rows }
+    }
+
+    /// The cell of `row` in the column named `name`.
+    pub fn at<'a>(&self, row: &'a [String], name: &str) -> &'a str {
+        let i = self.head.iter().position(|h| h == name);
+        &row[i.unwrap_or_else(|| panic!("trials.csv has no column {name}"))]
+    }
+}
