@@ -516,6 +516,66 @@ fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
     assert!(wide > 50 && narrow * 4 < wide, "{wide} vs {narrow}");
 }
 
+/// The solver's passes per substep are checked parameters that reach Rapier's integration
+/// parameters and change the physics (docs/convergence.md, "Tried 2026-12-24": each converged
+/// fewer trials, so the defaults stay Rapier's).
+#[test]
+fn the_solver_passes_are_checked_parameters_that_reach_rapier() {
+    use graspmap::math::{Pose, Vec3};
+    use graspmap::model::{HandModel, ObjectModel};
+    for (key, bad) in [
+        ("internal_pgs_iterations", serde_json::json!(0)),
+        ("internal_pgs_iterations", serde_json::json!(101)),
+        ("internal_stabilization_iterations", serde_json::json!(101)),
+        ("internal_stabilization_iterations", serde_json::json!(-1)),
+        ("friction_in_bias_pass", serde_json::json!(1)),
+    ] {
+        let mut q = Params::default();
+        let r = q.set(key, &bad).and_then(|_| q.validate());
+        assert!(r.is_err(), "{key}={bad} accepted");
+    }
+    let mut p = Params::default();
+    let changes = [
+        ("internal_pgs_iterations", serde_json::json!(2)),
+        ("internal_stabilization_iterations", serde_json::json!(0)),
+        ("friction_in_bias_pass", serde_json::json!(true)),
+    ];
+    for (k, v) in &changes {
+        p.set(k, v).unwrap();
+    }
+    p.validate().unwrap();
+    let hand = HandModel::load(&repo().join("hands/barrett")).unwrap();
+    let pre = hand.preshape("wrap").unwrap();
+    let obj = ObjectModel::load(&repo().join("objects/large_cylinder.urdf")).unwrap();
+    let w = graspmap::sim::SimWorld::build(
+        &hand,
+        Pose::from_translation(Vec3::new(0.0, 0.0, 0.8)),
+        &hand.tree.expand(&pre.open),
+        &obj,
+        Pose::from_translation(Vec3::new(0.5, 0.0, 0.1)),
+        &[],
+        &p.sim,
+    )
+    .unwrap();
+    let ip = &w.pw.integration_parameters;
+    assert_eq!(
+        (
+            ip.num_internal_pgs_iterations,
+            ip.num_internal_stabilization_iterations,
+            ip.friction_in_bias_pass
+        ),
+        (2, 0, true)
+    );
+    // Rapier uses them: the trial computes something else (Barrett Large Diameter, perfect data).
+    let models = repo_models(&["barrett".to_string()], &["large_diameter".to_string()]);
+    let spec = TrialSpec::single("barrett", "large_diameter", ObjectError::NONE, 0, false);
+    let trace = |p: &Params| {
+        let o = graspmap::trial::run(&models, &spec, p).unwrap();
+        serde_json::to_string(&o.trial.unwrap().trace).unwrap()
+    };
+    assert_ne!(trace(&p), trace(&Params::default()));
+}
+
 /// Issue «Physically faithful grasps», "what must hold afterwards": with perfect data every human
 /// VF is matched by a robot VF in at least 10 of the 12 trials. Read from the committed
 /// results/default/trials.csv, which `default_results_regenerate_byte_identically` pins to what

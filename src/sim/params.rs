@@ -12,8 +12,18 @@ pub struct SimParams {
     /// iterations and 59 keep their class; with 1/240 s as the base, 30 and 53 (several trials
     /// agreed at 1/480, 1/960 and 2x iterations and differed only at 1/240).
     pub dt: f32,
-    /// Solver iterations (default: 4); 8 gained little in the measurements.
+    /// Solver iterations (default: 4): Rapier's `num_solver_iterations`, the substeps of each
+    /// step (docs/rapier-notes.md §5.19); 8 gained little in the measurements.
     pub solver_iterations: usize,
+    /// Biased solver passes per substep (default: 1, Rapier's `num_internal_pgs_iterations`).
+    /// 2 converged 49 of 84 trials against 62 (docs/convergence.md, "Tried 2026-12-24").
+    pub internal_pgs_iterations: usize,
+    /// Unbiased (stabilisation) passes per substep (default: 1, Rapier's
+    /// `num_internal_stabilization_iterations`); 2 converged 51 of 84.
+    pub internal_stabilization_iterations: usize,
+    /// Solve friction in the biased passes too (default: false, Rapier's
+    /// `friction_in_bias_pass`: friction only in the unbiased pass); true converged 45 of 84.
+    pub friction_in_bias_pass: bool,
     /// Contact stiffness as a natural frequency, Hz (default: 120). Rapier's 30 Hz let light
     /// links sink 2–8 mm into curved objects; 120 Hz gives ≤ 1.8 mm.
     pub contact_frequency_hz: f32,
@@ -91,6 +101,9 @@ impl Default for SimParams {
         SimParams {
             dt: 1.0 / 480.0,
             solver_iterations: 4,
+            internal_pgs_iterations: 1,
+            internal_stabilization_iterations: 1,
+            friction_in_bias_pass: false,
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
             static_contact_frequency_hz: 60.0,
@@ -163,6 +176,15 @@ impl SimParams {
         }
         if self.solver_iterations == 0 || self.solver_iterations > 1000 || self.dt > 0.02 {
             return Err("solver_iterations must be in [1, 1000] and dt <= 0.02 s".into());
+        }
+        if self.internal_pgs_iterations == 0
+            || self.internal_pgs_iterations > 100
+            || self.internal_stabilization_iterations > 100
+        {
+            return Err(
+                "internal_pgs_iterations must be in [1, 100] and internal_stabilization_iterations in [0, 100]"
+                    .into(),
+            );
         }
         if self.dt < 1e-5 || self.close_timeout_s > 60.0 || self.settle_s > 10.0 {
             return Err(

@@ -325,6 +325,9 @@ impl SimWorld {
         let ip = &mut pw.integration_parameters;
         ip.dt = params.dt;
         ip.num_solver_iterations = params.solver_iterations;
+        ip.num_internal_pgs_iterations = params.internal_pgs_iterations;
+        ip.num_internal_stabilization_iterations = params.internal_stabilization_iterations;
+        ip.friction_in_bias_pass = params.friction_in_bias_pass;
         ip.contact_softness.natural_frequency = params.contact_frequency_hz;
         ip.contact_softness.damping_ratio = params.contact_damping_ratio;
         ip.static_contact_softness.natural_frequency = params.static_contact_frequency_hz;
