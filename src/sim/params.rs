@@ -7,10 +7,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimParams {
-    /// Time step, s (default: 1/480). Chosen by the convergence study (docs/convergence.md): at
-    /// 1/480 s, 35 of the default sweep's 84 trials converge over dt, dt/2, dt/4 and 2x
-    /// iterations and 59 keep their class; with 1/240 s as the base, 30 and 53 (several trials
-    /// agreed at 1/480, 1/960 and 2x iterations and differed only at 1/240).
+    /// Time step, s (default: 1/480). Chosen by the convergence study (docs/convergence.md): when
+    /// it was chosen, 35 of the default sweep's 84 trials converged over dt, dt/2, dt/4 and 2x
+    /// iterations at 1/480 s and 59 kept their class, against 30 and 53 with 1/240 s as the base
+    /// (62 and 75 at today's defaults; a 1/960 s base converges 50).
     pub dt: f32,
     /// Solver iterations (default: 4): Rapier's `num_solver_iterations`, the substeps of each
     /// step (docs/rapier-notes.md §5.19); 8 gained little in the measurements.
@@ -50,11 +50,10 @@ pub struct SimParams {
     /// 5 s).
     pub joint_damping: f32,
     /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
-    /// It keeps ~170 constraints alive between the Karlsruhe fingers in free space, each a
-    /// multibody mass-matrix solve: 0.004 m makes a Karlsruhe step ~3x and the default sweep 2x
-    /// faster, but moves trials whose class is otherwise stable (the human Large Diameter
-    /// reference loses its contacts at 2x iterations), so it is not the default yet
-    /// (docs/performance.md).
+    /// Between two links of the hand `self_contact_margin_m` applies instead; for every other
+    /// pair 0.004 m was measured 2x faster over the default sweep but moves trials whose class
+    /// is otherwise stable (the human Large Diameter reference loses its contacts at 2x
+    /// iterations), so it is not the default (docs/performance.md).
     pub prediction_distance_m: f32,
     /// Speculative margin between two links of the hand, m (default: 0.004). Links of
     /// neighbouring fingers sit 4–20 mm apart for the whole trial; inside the 20 mm margin above
