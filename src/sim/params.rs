@@ -51,9 +51,9 @@ pub struct SimParams {
     pub joint_damping: f32,
     /// Speculative-contact margin, m (default: 0.02, Rapier's, sized for metre-scale bodies).
     /// Between two links of the hand `self_contact_margin_m` applies instead; for every other
-    /// pair 0.004 m ran the default sweep 2x faster (before that margin existed) but moves trials whose class
-    /// is otherwise stable (the human Large Diameter reference loses its contacts at 2x
-    /// iterations), so it is not the default (docs/performance.md).
+    /// pair 0.004 m ran the default sweep 2x faster (before that margin existed) but moves
+    /// trials whose class is otherwise stable (the human Large Diameter reference loses its
+    /// contacts at 2x iterations), so it is not the default (docs/performance.md).
     pub prediction_distance_m: f32,
     /// Speculative margin between two links of the hand, m (default: 0.004). Links of
     /// neighbouring fingers sit 4–20 mm apart for the whole trial; inside the 20 mm margin above
