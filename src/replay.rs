@@ -301,6 +301,24 @@ pub fn compare_logs(logged: &TrialLog, replayed: &TrialLog) -> Option<Divergence
     earliest.or_else(|| compare_metadata_and_attachments(logged, replayed))
 }
 
+/// Whether two logs' records of the physics or controller parameters (metadata `sim_params`,
+/// `controller_params`) name the same values. A parameter a later graspmap added is absent from
+/// an older log and means its default there, so the records are compared as parameter sets with
+/// the defaults filled in, not as text.
+fn same_parameters(key: &str, a: Option<&String>, b: Option<&String>) -> bool {
+    fn eq<T: serde::de::DeserializeOwned + PartialEq>(a: &str, b: &str) -> bool {
+        match (serde_json::from_str::<T>(a), serde_json::from_str::<T>(b)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+    match (key, a, b) {
+        ("sim_params", Some(a), Some(b)) => eq::<crate::sim::SimParams>(a, b),
+        ("controller_params", Some(a), Some(b)) => eq::<crate::execute::ControllerParams>(a, b),
+        _ => false,
+    }
+}
+
 /// The metadata (but the versions and commit that wrote it, reported apart) and the attachments
 /// (name and bytes) of two logs; the first difference, if any.
 fn compare_metadata_and_attachments(a: &TrialLog, b: &TrialLog) -> Option<Divergence> {
@@ -325,7 +343,7 @@ fn compare_metadata_and_attachments(a: &TrialLog, b: &TrialLog) -> Option<Diverg
     keys.dedup();
     for k in keys.into_iter().filter(|k| !WRITER.contains(&k.as_str())) {
         let (x, y) = (a.metadata.get(k), b.metadata.get(k));
-        if x != y {
+        if x != y && !same_parameters(k, x, y) {
             let show = |v: Option<&String>| v.map_or("(absent)".into(), |v| short(v));
             return Some(diverge("(metadata)", k, show(x), show(y)));
         }

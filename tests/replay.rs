@@ -234,6 +234,25 @@ fn an_altered_contact_message_fails_verification_and_is_named() {
         None,
         "versions are notes, not divergences"
     );
+    // A log written before a parameter existed lacks it, meaning its default: the same
+    // physics, not a divergence; a parameter with another value is one.
+    let sim: serde_json::Value = serde_json::from_str(&logged.metadata["sim_params"]).unwrap();
+    let mut older = sim.clone();
+    older
+        .as_object_mut()
+        .unwrap()
+        .remove("friction_in_bias_pass");
+    let mut m = r.log.clone();
+    m.metadata.insert("sim_params".into(), older.to_string());
+    assert_eq!(graspmap::replay::compare_logs(&m, &r.log), None);
+    let mut other = sim;
+    other["internal_pgs_iterations"] = serde_json::json!(2);
+    m.metadata.insert("sim_params".into(), other.to_string());
+    let d = graspmap::replay::compare_logs(&m, &r.log).expect("another parameter value differs");
+    assert_eq!(
+        (d.topic.as_str(), d.field.as_str()),
+        ("(metadata)", "sim_params")
+    );
 }
 
 #[test]
