@@ -465,10 +465,32 @@ fn the_phase_clock_accounts_for_every_step_of_a_trial() {
     assert!(c.wall_s.iter().all(|w| *w > 0.0), "{c:?}");
 }
 
+/// A world with `hand` in its open preshape 0.8 m above the origin, in free space (the can
+/// 0.5 m to the side, no table): what a free-space parameter test measures.
+fn open_in_free_space(
+    hand: &graspmap::model::HandModel,
+    pre: &graspmap::model::hand::Preshape,
+    sim: &graspmap::sim::SimParams,
+) -> graspmap::sim::SimWorld {
+    use graspmap::math::{Pose, Vec3};
+    let obj =
+        graspmap::model::ObjectModel::load(&repo().join("objects/large_cylinder.urdf")).unwrap();
+    graspmap::sim::SimWorld::build(
+        hand,
+        Pose::from_translation(Vec3::new(0.0, 0.0, 0.8)),
+        &hand.tree.expand(&pre.open),
+        &obj,
+        Pose::from_translation(Vec3::new(0.5, 0.0, 0.1)),
+        &[],
+        sim,
+    )
+    .unwrap()
+}
+
 #[test]
 fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
     use graspmap::math::{Pose, Vec3};
-    use graspmap::model::{HandModel, ObjectModel};
+    use graspmap::model::HandModel;
     let mut p = Params::default();
     for bad in [0.0, -0.01, 0.2, f64::NAN] {
         let mut q = Params::default();
@@ -484,19 +506,9 @@ fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
     // side-by-side fingers are what the margin decides (measured: 139 pairs at 20 mm).
     let hand = HandModel::load(&repo().join("hands/karlsruhe")).unwrap();
     let pre = hand.preshape("power").unwrap();
-    let obj = ObjectModel::load(&repo().join("objects/large_cylinder.urdf")).unwrap();
     let far = Pose::from_translation(Vec3::new(0.0, 0.0, 0.8));
     let pairs = |sim: &graspmap::sim::SimParams| {
-        let mut w = graspmap::sim::SimWorld::build(
-            &hand,
-            far,
-            &hand.tree.expand(&pre.open),
-            &obj,
-            Pose::from_translation(Vec3::new(0.5, 0.0, 0.1)),
-            &[],
-            sim,
-        )
-        .unwrap();
+        let mut w = open_in_free_space(&hand, pre, sim);
         assert!(
             (w.pw.integration_parameters.prediction_distance() - sim.prediction_distance_m).abs()
                 < 1e-7
@@ -521,8 +533,7 @@ fn the_speculative_margin_is_a_checked_parameter_that_reaches_rapier() {
 /// fewer trials, so the defaults stay Rapier's).
 #[test]
 fn the_solver_passes_are_checked_parameters_that_reach_rapier() {
-    use graspmap::math::{Pose, Vec3};
-    use graspmap::model::{HandModel, ObjectModel};
+    use graspmap::model::HandModel;
     for (key, bad) in [
         ("internal_pgs_iterations", serde_json::json!(0)),
         ("internal_pgs_iterations", serde_json::json!(101)),
@@ -546,17 +557,7 @@ fn the_solver_passes_are_checked_parameters_that_reach_rapier() {
     p.validate().unwrap();
     let hand = HandModel::load(&repo().join("hands/barrett")).unwrap();
     let pre = hand.preshape("wrap").unwrap();
-    let obj = ObjectModel::load(&repo().join("objects/large_cylinder.urdf")).unwrap();
-    let w = graspmap::sim::SimWorld::build(
-        &hand,
-        Pose::from_translation(Vec3::new(0.0, 0.0, 0.8)),
-        &hand.tree.expand(&pre.open),
-        &obj,
-        Pose::from_translation(Vec3::new(0.5, 0.0, 0.1)),
-        &[],
-        &p.sim,
-    )
-    .unwrap();
+    let w = open_in_free_space(&hand, pre, &p.sim);
     let ip = &w.pw.integration_parameters;
     assert_eq!(
         (
