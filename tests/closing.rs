@@ -506,6 +506,107 @@ fn the_arm_carries_the_hand_and_its_wrist_sensor_reads_the_weight() {
     }
 }
 
+/// The arm's external-wrench observer (`contacts::external_wrench`, what `wrist_touch_n`
+/// compares on volar approaches) reads what the world does to the hand: nothing in free space
+/// while the hand speeds up and stops (where the tared F/T sensor reads its inertia), and on a
+/// table, pressed and then sliding, the same wrench as the tared sensor, opposite in sign (the
+/// arm holds against it), friction included.
+#[test]
+fn the_external_wrench_observer_reads_the_world_not_the_hands_inertia() {
+    use graspmap::sim::contacts::external_wrench;
+    let params = SimParams::default();
+    let hand = load_hand("barrett");
+    let pre = hand.preshape("wrap").unwrap();
+    let down = graspmap::math::Quat::from_rotation_x(std::f32::consts::PI);
+    let base = Pose::from_parts(Vec3::new(0.0, 0.0, 0.5), down);
+    let mut w = in_free_space(&hand, pre, base, &params);
+    for _ in 0..240 {
+        w.drive_wrist(base);
+        w.step();
+    }
+    let tare = w.wrist_wrench();
+    // 5 cm sideways at 0.5 m/s, started and stopped in one step each.
+    let (mut inertial, mut seen): (f32, f32) = (0.0, 0.0);
+    for k in 1..=(0.3 / params.dt) as usize {
+        let x = (k as f32 * params.dt * 0.5).min(0.05);
+        w.drive_wrist(Pose::from_parts(Vec3::new(x, 0.0, 0.5), down));
+        w.step();
+        inertial = inertial.max((w.wrist_wrench().0 - tare.0).length());
+        let (f, t) = external_wrench(&w, w.wrist_pose().translation);
+        seen = seen.max(f.length() + t.length());
+    }
+    assert!(
+        inertial > 2.0,
+        "the tared sensor reads the hand's inertia: {inertial} N"
+    );
+    assert_eq!(seen, 0.0, "nothing touches the hand in free space");
+    // Lowered onto a table at 5 cm/s until the hand touches it, 3 mm further, then held still.
+    let table = vec![(
+        object("table"),
+        Pose::from_translation(Vec3::new(0.0, 0.0, 0.0)),
+    )];
+    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+    let at = |z: f32| Pose::from_parts(Vec3::new(0.0, 0.0, z), down);
+    let mut w = SimWorld::build(
+        &hand,
+        at(0.5),
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        far,
+        &table,
+        &params,
+    )
+    .unwrap();
+    hold_open(&hand, &mut w, pre);
+    for _ in 0..240 {
+        w.drive_wrist(at(0.5));
+        w.step();
+    }
+    let tare = w.wrist_wrench();
+    let mut z = 0.5;
+    let touched = loop {
+        z -= 0.05 * params.dt;
+        w.drive_wrist(at(z));
+        w.step();
+        if !graspmap::sim::contacts::hand_fixture_contacts(&hand, &w).is_empty() {
+            break z;
+        }
+        assert!(z > -0.5, "the hand never reached the table");
+    };
+    for k in 1..=(1.0 / params.dt) as usize {
+        z = touched - (k as f32 * 0.05 * params.dt).min(0.003);
+        w.drive_wrist(at(z));
+        w.step();
+    }
+    let (f, t) = external_wrench(&w, w.wrist_pose().translation);
+    let (wf, wt) = (w.wrist_wrench().0 - tare.0, w.wrist_wrench().1 - tare.1);
+    assert!(f.z > 2.0, "the table pushes the fingertips up: {f:?}");
+    assert!(
+        (f + wf).length() < 0.05 * f.length() + 0.2,
+        "observer {f:?}, sensor {wf:?}"
+    );
+    assert!(
+        (t + wt).length() < 0.05 * t.length() + 0.02,
+        "observer {t:?}, sensor {wt:?}"
+    );
+    assert!(!graspmap::sim::contacts::hand_fixture_contacts(&hand, &w).is_empty());
+    // Dragged along the table at a steady 2 cm/s: friction, the tangential impulses, too.
+    let start = w.wrist_pose().translation.x;
+    for k in 1..=(1.0 / params.dt) as usize {
+        let x = k as f32 * 0.02 * params.dt;
+        w.drive_wrist(Pose::from_parts(Vec3::new(x, 0.0, z), down));
+        w.step();
+    }
+    assert!(w.wrist_pose().translation.x - start > 0.01, "the hand slid");
+    let (f, _) = external_wrench(&w, w.wrist_pose().translation);
+    let wf = w.wrist_wrench().0 - tare.0;
+    assert!(f.x < -0.5, "friction holds the sliding hand back: {f:?}");
+    assert!(
+        (f + wf).length() < 0.05 * f.length() + 0.2,
+        "observer {f:?}, sensor {wf:?}"
+    );
+}
+
 /// Hand–hand speculative contacts beyond `self_contact_margin_m` never reach the solver: the
 /// Karlsruhe fingers sit 4–20 mm apart for a whole trial, and each such point was a multibody
 /// mass-matrix solve per step (docs/performance.md). The narrow phase still tracks them.

@@ -167,6 +167,63 @@ fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
     }
 }
 
+/// Barrett Large Diameter with the can believed 5 cm off at 60 deg: F1's proximal link, which
+/// has no pad, strikes the can first, and the push runs along the finger, so its joint torque
+/// does not rise. With the arm's external-wrench observer off (`wrist_touch_n` 0) nothing
+/// feels it and the can is driven along the table before the hand closes; with it (the
+/// default, 3 N) the strike is a touch, located on the force's line of action near the can,
+/// the hand replans once and the can stays where it was.
+#[test]
+fn a_strike_no_sensor_feels_is_felt_by_the_arms_external_force_observer() {
+    use graspmap::execute::trial::human_grasp_centre;
+    use graspmap::execute::{run_trial, ControllerParams, ObjectError, TrialSpec};
+    let hand = load_hand("barrett");
+    let human = load_hand("human");
+    let sc = graspmap::model::Scene::load(&repo().join("scenes/large_diameter.json")).unwrap();
+    let err = ObjectError::parse("5cm@60deg").unwrap();
+    let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
+    let trial = |cp: &ControllerParams| {
+        run_trial(
+            &hand,
+            &sc,
+            &spec,
+            human_grasp_centre(Some(&human), sc.grasp),
+            &SimParams::default(),
+            cp,
+        )
+        .unwrap()
+    };
+    let cp = ControllerParams::default();
+    assert_eq!(cp.wrist_touch_n, 3.0);
+    let off = trial(&ControllerParams {
+        wrist_touch_n: 0.0,
+        ..cp
+    });
+    assert!(
+        off.physics.object_displacement_before_close_m > 0.03,
+        "unfelt, the strike drives the can: {} m",
+        off.physics.object_displacement_before_close_m
+    );
+    let on = trial(&cp);
+    let e = on.execution.as_ref().unwrap();
+    let first = e.first_touch.as_ref().expect("the strike is felt");
+    assert_eq!(first.sensor, Sensor::ExternalForce, "{first:?}");
+    assert!(first.force_n > 3.0, "{first:?}");
+    let can = sc.world_t_object.translation;
+    let p = Vec3::new(first.point[0], first.point[1], first.point[2]);
+    let off_axis = ((p - can) * Vec3::new(1.0, 1.0, 0.0)).length();
+    assert!(
+        off_axis < 0.06,
+        "located {off_axis} m from the can's axis: {first:?}"
+    );
+    assert_eq!(e.replans.len(), 1, "{:?}", e.replans);
+    assert!(
+        on.physics.object_displacement_before_close_m < 0.005,
+        "felt, the can stays: {} m",
+        on.physics.object_displacement_before_close_m
+    );
+}
+
 #[test]
 fn shape_distance_survives_the_gjk_run_that_puts_a_standing_handle_164_mm_off_the_table() {
     // The fixture check, the scene checks and the miss clearance measure distances between

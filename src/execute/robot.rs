@@ -74,6 +74,15 @@ pub struct ControllerParams {
     /// real arm ramps its speed, and a velocity step would jerk the fingers on their motors
     /// hard enough to read as a touch.
     pub accel_s: f32,
+    /// Volar approaches: the arm's external-wrench observer reading more than this is a touch,
+    /// located on the force's line of action, N (default: 3; 0 turns it off). The observer reads the force
+    /// the world applies to the hand, without the hand's own inertia and the coupling's
+    /// transients that the tared F/T reading carries (7.4 N at the end of an approach, about
+    /// 19 N after a retreat), so it can be far more sensitive than `wrist_guard_n`, which
+    /// stays the arm's safety stop on every approach.
+    pub wrist_touch_n: f32,
+    /// The observer's time constant, s (default: 0.01; first-order low-pass).
+    pub observer_time_constant_s: f32,
 }
 
 impl Default for ControllerParams {
@@ -91,6 +100,8 @@ impl Default for ControllerParams {
             trace_every: 8,
             wrist_guard_n: 30.0,
             accel_s: 0.1,
+            wrist_touch_n: 3.0,
+            observer_time_constant_s: 0.01,
         }
     }
 }
@@ -126,6 +137,14 @@ impl ControllerParams {
         range(self.hold_s, 0.0, 60.0, "hold_s", false)?;
         range(self.wrist_guard_n, 0.0, 1000.0, "wrist_guard_n", true)?;
         range(self.accel_s, 0.0, 10.0, "accel_s", false)?;
+        range(self.wrist_touch_n, 0.0, 1000.0, "wrist_touch_n", false)?;
+        range(
+            self.observer_time_constant_s,
+            0.0,
+            1.0,
+            "observer_time_constant_s",
+            true,
+        )?;
         if self.max_replans > 100 {
             return Err(format!(
                 "max_replans must be <= 100, got {}",
@@ -155,6 +174,10 @@ pub struct RobotIo<'a> {
     /// The last step's physical hand contacts (read once per step into reused buffers;
     /// sensors filter them).
     readout: Readout,
+    /// The external-wrench observer's low-pass state (force N, torque about the wrist N·m)
+    /// and its gain per step (0: not observed).
+    observer: (Vec3, Vec3),
+    observer_gain: f32,
 }
 
 /// One trace sample.
@@ -197,6 +220,8 @@ impl<'a> RobotIo<'a> {
             trace_every: trace_every.max(1),
             monitor: Default::default(),
             readout: Readout::default(),
+            observer: (Vec3::ZERO, Vec3::ZERO),
+            observer_gain: 0.0,
         }
     }
     /// Simulated time, s.
@@ -209,6 +234,19 @@ impl<'a> RobotIo<'a> {
             self.trace.push(trace_sample(self.hand, self.w, contacts));
         }
         self.monitor.observe(self.hand, self.w, contacts);
+        if self.observer_gain > 0.0 {
+            let (f, t) =
+                crate::sim::contacts::external_wrench(self.w, self.w.wrist_pose().translation);
+            let g = self.observer_gain;
+            self.observer.0 += (f - self.observer.0) * g;
+            self.observer.1 += (t - self.observer.1) * g;
+        }
+    }
+    /// Runs the arm's external-wrench observer from now on, every step, low-passed with time
+    /// constant `tau_s` (a real observer's bandwidth: an impact is an impulse, and a raw
+    /// per-step force peak of it scales with 1/dt).
+    pub fn observe_external_wrench(&mut self, tau_s: f32, dt: f32) {
+        self.observer_gain = 1.0 - (-dt / tau_s.max(1e-6)).exp();
     }
     /// Commands the wrist (hand base pose) for the next step and steps the world.
     pub fn step_to(&mut self, world_t_base: Pose) {
@@ -220,6 +258,12 @@ impl<'a> RobotIo<'a> {
     /// applies to the hand, world frame.
     pub fn wrist_wrench(&self) -> (Vec3, Vec3) {
         self.w.wrist_wrench()
+    }
+    /// The arm's external-wrench observer ([`RobotIo::observe_external_wrench`]): force (N)
+    /// and torque about the wrist (N·m) the world applies to the hand, world frame, low-passed
+    /// (`contacts::external_wrench` is the instantaneous value).
+    pub fn external_wrench(&self) -> (Vec3, Vec3) {
+        self.observer
     }
     /// Hand base pose as commanded.
     pub fn wrist(&self) -> Pose {
@@ -314,6 +358,7 @@ impl Touch {
             Sensor::Pad => format!("pad {:.2} N", self.force_n),
             Sensor::JointTorque => format!("joint torque +{:.3} N·m", self.force_n),
             Sensor::Wrist => format!("wrist force {:.1} N", self.force_n),
+            Sensor::ExternalForce => format!("external force {:.1} N", self.force_n),
         }
     }
 }
@@ -474,6 +519,10 @@ pub fn execute(
     waypoints.push(waypoint("start", at(start), io.t()));
     // Tare the wrist sensor on the settled hand (its weight), as a real F/T sensor is.
     let tare = io.wrist_wrench();
+    let observed_touch = entry.volar && cp.wrist_touch_n > 0.0;
+    if observed_touch {
+        io.observe_external_wrench(cp.observer_time_constant_s, dt);
+    }
     let mut wrist_stop = None;
     let mut peak_departure = 0.0f32;
     let mut senses = io.tare_senses(task.known_fixtures.clone());
@@ -520,6 +569,22 @@ pub fn execute(
             }
             // Guarded move: something pushes back harder than any intended touch. Volar: a touch
             // located from the wrist wrench (where no tactile pad felt it); otherwise stop here.
+            if observed_touch {
+                let (f, tq) = io.external_wrench();
+                if f.length() > cp.wrist_touch_n {
+                    let p = ft_contact_point(io.wrist(), f, tq, at(pos).translation);
+                    touch = Some(Touch {
+                        t: io.t(),
+                        link: "wrist".into(),
+                        finger: "(external force)".into(),
+                        point: crate::math::arr(p),
+                        force_n: f.length(),
+                        palm: false,
+                        sensor: Sensor::ExternalForce,
+                    });
+                    break;
+                }
+            }
             let (f, tq) = io.wrist_wrench();
             let (df, dtq) = (f - tare.0, tq - tare.1);
             let departure = df.length();

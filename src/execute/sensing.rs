@@ -32,6 +32,8 @@ pub enum Sensor {
     JointTorque,
     /// The wrist force rose above the controller's guard.
     Wrist,
+    /// The arm's external-wrench observer read more than `wrist_touch_n` (volar approaches).
+    ExternalForce,
 }
 
 /// The fixtures as the robot knows them: shapes at their world poses.

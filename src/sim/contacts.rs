@@ -234,6 +234,46 @@ impl std::fmt::Display for HandContact {
     }
 }
 
+/// The wrench everything outside the hand (object, fixtures) applied to it in the last step:
+/// force (N) and torque about `about` (N·m), world frame — every solver contact's normal and
+/// friction impulse on a hand link, over dt. Forces between the hand's own links are internal
+/// and cancel, so they are left out. This is what an external-wrench observer on the arm reads
+/// (a KUKA LWR estimates it from its joint torques and its dynamics model): the wrist F/T
+/// sensor's reading with the hand's weight, its inertia and the arm coupling's own transients
+/// taken out, exact here where a real observer is good to a few newtons. Impulses are the
+/// step's (`total_impulse`: every substep's) in Rapier's tangent basis of the force direction
+/// (`compute_tangent_contact_directions`: `orthonormal_vector` of −normal).
+pub fn external_wrench(w: &SimWorld, about: Vec3) -> (Vec3, Vec3) {
+    use rapier3d::utils::OrthonormalBasis;
+    let dt = w.pw.integration_parameters.dt;
+    let (mut f, mut t) = (Vec3::ZERO, Vec3::ZERO);
+    for pair in w.pw.narrow_phase.contact_pairs() {
+        let Some(HandSide {
+            hand_is_1, cpose, ..
+        }) = hand_side(w, pair, touched_by_hand)
+        else {
+            continue;
+        };
+        for m in pair.solver_manifolds() {
+            // The solver pushes body 1 along −normal and body 2 the other way.
+            let dir1 = -m.data.normal;
+            let t1 = dir1.orthonormal_vector();
+            let t2 = dir1.cross(t1);
+            let sign = if hand_is_1 { 1.0 } else { -1.0 };
+            for i in solved_ids(m) {
+                let Some(p) = m.points.get(i) else { continue };
+                let ti = p.data.tangent_impulse;
+                let j = (dir1 * p.data.impulse + t1 * ti.x + t2 * ti.y) * (sign / dt);
+                let local = if hand_is_1 { p.local_p1 } else { p.local_p2 };
+                let at = cpose.transform_point(local);
+                f += j;
+                t += (at - about).cross(j);
+            }
+        }
+    }
+    (f, t)
+}
+
 /// All current hand–object contacts with their forces.
 pub fn hand_object_contacts(hand: &HandModel, w: &SimWorld) -> Vec<HandContact> {
     named_contacts(hand, w, |t| t == ColliderTag::Object)
