@@ -867,11 +867,23 @@ fn a_miss_reports_its_closing_clearance() {
 /// A shove the robot did not feel is on the record: with the believed can 43 mm to the side,
 /// Barrett Large Diameter's approach passes it, F1's proximal link (no pad, and pushed along
 /// the finger so its joint feels nothing; 0.3 kg on the table is far below the wrist guard)
-/// drives the can along before closing; on the approach line the palm pad meets it first and
-/// the approach stops.
+/// drives the can along before closing when the arm's external-force touch is off
+/// (`wrist_touch_n=0`); at the default it is felt and the can stays. On the approach line the
+/// palm pad meets it first and the approach stops.
 #[test]
 fn an_unsensed_shove_before_closing_is_reported() {
-    let out = run_barrett("large_diameter", "5cm@60deg");
+    let (code, out, err) = graspmap(&[
+        "run",
+        "--scene",
+        "scenes/large_diameter.json",
+        "--hand",
+        "barrett",
+        "--object-error",
+        "5cm@60deg",
+        "--param",
+        "wrist_touch_n=0",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
     assert!(
         out.contains("first contact: none during the approach"),
         "{out}"
@@ -884,6 +896,15 @@ fn an_unsensed_shove_before_closing_is_reported() {
     // The wrist felt the can push back, but less than its 30 N guard.
     let felt = number_after(&out, "wrist sensor on the approaches: at most");
     assert!(felt > 1.0 && felt < 30.0, "{out}");
+    let out = run_barrett("large_diameter", "5cm@60deg");
+    assert!(
+        out.contains("first contact: wrist ((external force))"),
+        "{out}"
+    );
+    assert!(
+        number_after(&out, "object before closing: moved") < 1.0,
+        "{out}"
+    );
     let out = run_barrett("large_diameter", "0");
     assert!(out.contains("first contact: palm_pad (palm)"), "{out}");
     assert!(

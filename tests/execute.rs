@@ -106,10 +106,16 @@ fn perfect_data_on(hand_name: &str, scenes: &[&str]) {
                 e.palm_contact_on_approach,
                 "{what}: the approach must end on a palm contact"
             );
-            assert_eq!(
-                e.first_touch.as_ref().map(|f| f.palm),
-                Some(true),
-                "{what}: perfect data: the palm touches first"
+            // Perfect data: the palm touches first, or a link without a pad meets the object
+            // just before it and the arm's external-force observer feels that (Karlsruhe Large
+            // Diameter's thumb base, 10 ms before the palm pad): one replan, then the palm.
+            let first = e.first_touch.as_ref().expect("something was felt");
+            assert!(
+                first.palm
+                    || (first.sensor == graspmap::execute::sensing::Sensor::ExternalForce
+                        && e.replans.len() == 1),
+                "{what}: perfect data: the palm touches first ({first:?}, {} replans)",
+                e.replans.len()
             );
             assert!(
                 fingers.contains(&"palm".to_string()),
