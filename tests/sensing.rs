@@ -195,6 +195,10 @@ fn a_strike_no_sensor_feels_is_felt_by_the_arms_external_force_observer() {
     };
     let cp = ControllerParams::default();
     assert_eq!(cp.wrist_touch_n, 3.0);
+    // A log's parameter record written before the touch existed reads "off", the behaviour it
+    // was made with, so `replay --verify` re-simulates it as it ran.
+    let old: ControllerParams = serde_json::from_str(r#"{"wrist_guard_n": 30.0}"#).unwrap();
+    assert_eq!((old.wrist_touch_n, old.wrist_guard_n), (0.0, 30.0));
     let off = trial(&ControllerParams {
         wrist_touch_n: 0.0,
         ..cp

@@ -79,7 +79,9 @@ pub struct ControllerParams {
     /// the world applies to the hand, without the hand's own inertia and the coupling's
     /// transients that the tared F/T reading carries (7.4 N at the end of an approach, about
     /// 19 N after a retreat), so it can be far more sensitive than `wrist_guard_n`, which
-    /// stays the arm's safety stop on every approach.
+    /// stays the arm's safety stop on every approach. A record written before it existed
+    /// (2026-12-25) reads 0, the behaviour it was made with, so its log still replays.
+    #[serde(default)]
     pub wrist_touch_n: f32,
     /// The observer's time constant, s (default: 0.01; first-order low-pass).
     pub observer_time_constant_s: f32,
