@@ -24,13 +24,25 @@ fn in_free_space(
     params: &SimParams,
 ) -> SimWorld {
     let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+    with_table(hand, pre, base, far, params)
+}
+
+/// The hand at `base` holding `pre` open, the table at `table` and the object 5 m away.
+fn with_table(
+    hand: &graspmap::model::HandModel,
+    pre: &graspmap::model::hand::Preshape,
+    base: Pose,
+    table: Pose,
+    params: &SimParams,
+) -> SimWorld {
+    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
     let mut w = SimWorld::build(
         hand,
         base,
         &hand.tree.expand(&pre.open),
         &object("small_block"),
         far,
-        &[(object("table"), far)],
+        &[(object("table"), table)],
         params,
     )
     .unwrap();
@@ -156,20 +168,8 @@ fn fingers_of_different_chains_collide_instead_of_passing_through() {
     let hand = load_hand("karlsruhe");
     let pre = hand.preshape("power").unwrap();
     let params = SimParams::default();
-    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
-    let table = vec![(object("table"), far)];
     let base = Pose::from_translation(Vec3::new(0.0, 0.0, 0.5));
-    let mut w = SimWorld::build(
-        &hand,
-        base,
-        &hand.tree.expand(&pre.open),
-        &object("small_block"),
-        far,
-        &table,
-        &params,
-    )
-    .unwrap();
-    hold_open(&hand, &mut w, pre);
+    let mut w = in_free_space(&hand, pre, base, &params);
     let mut pairs = std::collections::BTreeSet::new();
     let mut deepest: f32 = 0.0;
     close(&hand, &mut w, pre, &params, |w| {
@@ -541,23 +541,8 @@ fn the_external_wrench_observer_reads_the_world_not_the_hands_inertia() {
     );
     assert_eq!(seen, 0.0, "nothing touches the hand in free space");
     // Lowered onto a table at 5 cm/s until the hand touches it, 3 mm further, then held still.
-    let table = vec![(
-        object("table"),
-        Pose::from_translation(Vec3::new(0.0, 0.0, 0.0)),
-    )];
-    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
     let at = |z: f32| Pose::from_parts(Vec3::new(0.0, 0.0, z), down);
-    let mut w = SimWorld::build(
-        &hand,
-        at(0.5),
-        &hand.tree.expand(&pre.open),
-        &object("small_block"),
-        far,
-        &table,
-        &params,
-    )
-    .unwrap();
-    hold_open(&hand, &mut w, pre);
+    let mut w = with_table(&hand, pre, at(0.5), Pose::IDENTITY, &params);
     for _ in 0..240 {
         w.drive_wrist(at(0.5));
         w.step();

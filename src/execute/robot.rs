@@ -569,40 +569,38 @@ pub fn execute(
                     break;
                 }
             }
-            // Guarded move: something pushes back harder than any intended touch. Volar: a touch
-            // located from the wrist wrench (where no tactile pad felt it); otherwise stop here.
+            // A touch no pad or joint felt, located on the line of action of the force the wrist
+            // reports, where it crosses nearest the palm centre.
+            let wrench_touch = |f: Vec3, tq: Vec3, sensor: Sensor| Touch {
+                t: io.t(),
+                link: "wrist".into(),
+                finger: match sensor {
+                    Sensor::ExternalForce => "(external force)",
+                    _ => "(wrist force)",
+                }
+                .into(),
+                point: crate::math::arr(ft_contact_point(io.wrist(), f, tq, at(pos).translation)),
+                force_n: f.length(),
+                palm: false,
+                sensor,
+            };
+            // Volar: the arm's external-force observer (light touches).
             if observed_touch {
                 let (f, tq) = io.external_wrench();
                 if f.length() > cp.wrist_touch_n {
-                    let p = ft_contact_point(io.wrist(), f, tq, at(pos).translation);
-                    touch = Some(Touch {
-                        t: io.t(),
-                        link: "wrist".into(),
-                        finger: "(external force)".into(),
-                        point: crate::math::arr(p),
-                        force_n: f.length(),
-                        palm: false,
-                        sensor: Sensor::ExternalForce,
-                    });
+                    touch = Some(wrench_touch(f, tq, Sensor::ExternalForce));
                     break;
                 }
             }
+            // Guarded move: something pushes back harder than any intended touch. Volar: a touch
+            // located from the wrist wrench; otherwise stop here.
             let (f, tq) = io.wrist_wrench();
             let (df, dtq) = (f - tare.0, tq - tare.1);
             let departure = df.length();
             peak_departure = peak_departure.max(departure);
             if departure > cp.wrist_guard_n {
                 if entry.volar {
-                    let p = ft_contact_point(io.wrist(), df, dtq, at(pos).translation);
-                    touch = Some(Touch {
-                        t: io.t(),
-                        link: "wrist".into(),
-                        finger: "(wrist force)".into(),
-                        point: crate::math::arr(p),
-                        force_n: departure,
-                        palm: false,
-                        sensor: Sensor::Wrist,
-                    });
+                    touch = Some(wrench_touch(df, dtq, Sensor::Wrist));
                 } else {
                     wrist_stop = Some((io.t(), departure));
                 }
