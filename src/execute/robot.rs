@@ -654,6 +654,7 @@ pub fn execute(
         alpha *= alpha;
     }
     waypoints.push(waypoint("close", at(pos), io.t()));
+    io.observer_gain = 0.0; // the approaches are over: nothing reads it any more
     io.enter(crate::sim::Phase::Close);
     let close = io.close(pre, sim);
     io.leave();
