@@ -126,26 +126,33 @@ fn known_fixture_distance_is_geometric() {
     );
 }
 
+/// A Barrett trial of a shipped scene with the object believed off by `error` (no hold test),
+/// and the scene.
+fn barrett_trial(
+    scene: &str,
+    error: &str,
+    cp: &graspmap::execute::ControllerParams,
+) -> (graspmap::model::Scene, graspmap::execute::trial::Trial) {
+    use graspmap::execute::trial::human_grasp_centre;
+    use graspmap::execute::{run_trial, ObjectError, TrialSpec};
+    let hand = load_hand("barrett");
+    let human = load_hand("human");
+    let path = repo().join(format!("scenes/{scene}.json"));
+    let sc = graspmap::model::Scene::load(&path).unwrap();
+    let err = ObjectError::parse(error).unwrap();
+    let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
+    let centre = human_grasp_centre(Some(&human), sc.grasp);
+    let t = run_trial(&hand, &sc, &spec, centre, &SimParams::default(), cp).unwrap();
+    (sc, t)
+}
+
 #[test]
 fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
     // Barrett Small Diameter with the handle believed 5 cm off at 60 deg: f1's knuckle meets
     // the handle first; f1 has no pad there, so only its joint torque can report it.
-    use graspmap::execute::trial::human_grasp_centre;
-    use graspmap::execute::{run_trial, ControllerParams, ObjectError, TrialSpec};
+    use graspmap::execute::ControllerParams;
     let hand = load_hand("barrett");
-    let human = load_hand("human");
-    let sc = graspmap::model::Scene::load(&repo().join("scenes/small_diameter.json")).unwrap();
-    let err = ObjectError::parse("5cm@60deg").unwrap();
-    let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
-    let t = run_trial(
-        &hand,
-        &sc,
-        &spec,
-        human_grasp_centre(Some(&human), sc.grasp),
-        &SimParams::default(),
-        &ControllerParams::default(),
-    )
-    .unwrap();
+    let (_, t) = barrett_trial("small_diameter", "5cm@60deg", &ControllerParams::default());
     let e = t.execution.unwrap();
     let first = e.first_touch.expect("something was felt");
     assert_eq!(first.sensor, Sensor::JointTorque, "{first:?}");
@@ -175,31 +182,15 @@ fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
 /// the hand replans once and the can stays where it was.
 #[test]
 fn a_strike_no_sensor_feels_is_felt_by_the_arms_external_force_observer() {
-    use graspmap::execute::trial::human_grasp_centre;
-    use graspmap::execute::{run_trial, ControllerParams, ObjectError, TrialSpec};
-    let hand = load_hand("barrett");
-    let human = load_hand("human");
-    let sc = graspmap::model::Scene::load(&repo().join("scenes/large_diameter.json")).unwrap();
-    let err = ObjectError::parse("5cm@60deg").unwrap();
-    let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
-    let trial = |cp: &ControllerParams| {
-        run_trial(
-            &hand,
-            &sc,
-            &spec,
-            human_grasp_centre(Some(&human), sc.grasp),
-            &SimParams::default(),
-            cp,
-        )
-        .unwrap()
-    };
+    use graspmap::execute::ControllerParams;
+    let trial = |cp: &ControllerParams| barrett_trial("large_diameter", "5cm@60deg", cp);
     let cp = ControllerParams::default();
     assert_eq!(cp.wrist_touch_n, 3.0);
     // A log's parameter record written before the touch existed reads "off", the behaviour it
     // was made with, so `replay --verify` re-simulates it as it ran.
     let old: ControllerParams = serde_json::from_str(r#"{"wrist_guard_n": 30.0}"#).unwrap();
     assert_eq!((old.wrist_touch_n, old.wrist_guard_n), (0.0, 30.0));
-    let off = trial(&ControllerParams {
+    let (_, off) = trial(&ControllerParams {
         wrist_touch_n: 0.0,
         ..cp
     });
@@ -208,7 +199,7 @@ fn a_strike_no_sensor_feels_is_felt_by_the_arms_external_force_observer() {
         "unfelt, the strike drives the can: {} m",
         off.physics.object_displacement_before_close_m
     );
-    let on = trial(&cp);
+    let (sc, on) = trial(&cp);
     let e = on.execution.as_ref().unwrap();
     let first = e.first_touch.as_ref().expect("the strike is felt");
     assert_eq!(first.sensor, Sensor::ExternalForce, "{first:?}");
