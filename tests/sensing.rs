@@ -219,6 +219,88 @@ fn a_strike_no_sensor_feels_is_felt_by_the_arms_external_force_observer() {
     );
 }
 
+/// The entry of a line of action into the hand is on the side the force pushes from: a push on
+/// the palm from in front enters at the palm's face, from behind at the back of the hand; a line
+/// that misses the hand has none.
+#[test]
+fn a_line_of_action_enters_the_hand_on_the_side_it_pushes_from() {
+    use graspmap::execute::sensing::line_entry_on_hand;
+    let hand = load_hand("barrett");
+    let pre = hand.preshape("wrap").unwrap();
+    let far = Pose::from_translation(Vec3::new(5.0, 5.0, 0.0));
+    let w = SimWorld::build(
+        &hand,
+        Pose::IDENTITY,
+        &hand.tree.expand(&pre.open),
+        &object("small_block"),
+        far,
+        &[],
+        &SimParams::default(),
+    )
+    .unwrap();
+    let palm = w.link_pose(hand.palm);
+    let (c, n) = (palm.translation, palm.rotation * Vec3::Z);
+    let front = line_entry_on_hand(&hand, &w, c, -n).expect("a push on the palm");
+    let back = line_entry_on_hand(&hand, &w, c, n).expect("a push on the back");
+    let (hf, hb) = ((front - c).dot(n), (back - c).dot(n));
+    // The palm frame sits on the palm's face; the hand is tens of millimetres deep behind it.
+    assert!(
+        hf.abs() < 1e-3 && hb < -0.03,
+        "front {hf} m, back {hb} m along the palm normal"
+    );
+    assert!((front - c - n * hf).length() < 1e-4, "on the line: {front}");
+    assert!(line_entry_on_hand(&hand, &w, c + Vec3::new(0.5, 0.5, 0.5), -n).is_none());
+}
+
+/// A touch felt through the wrist can be located where the force's line of action enters the
+/// hand's own surface (`touch_on_hand`: intrinsic contact sensing from the robot's link shapes at
+/// its joint angles). On the Barrett Large Diameter strike (F1's proximal link on the can, one
+/// contact) that is the contact itself, on the can's side; the default, the line's point
+/// nearest the palm centre, lies inside the can. A record without the field reads "off".
+#[test]
+fn a_wrist_felt_touch_is_located_where_its_line_of_action_enters_the_hand() {
+    use graspmap::execute::ControllerParams;
+    use graspmap::model::urdf::Geometry;
+    let cp = ControllerParams::default();
+    assert!(!cp.touch_on_hand);
+    let old: ControllerParams = serde_json::from_str(r#"{"wrist_touch_n": 3.0}"#).unwrap();
+    assert!(!old.touch_on_hand);
+    let located = |cp: &ControllerParams| {
+        let (sc, t) = barrett_trial("large_diameter", "5cm@60deg", cp);
+        let first = t
+            .execution
+            .unwrap()
+            .first_touch
+            .expect("the strike is felt");
+        assert_eq!(first.sensor, Sensor::ExternalForce, "{first:?}");
+        let can = sc.world_t_object.translation;
+        let p = Vec3::new(first.point[0], first.point[1], first.point[2]);
+        let Geometry::Cylinder { radius, length } = sc.object.shapes[0].geometry else {
+            panic!("the Large Diameter object is a cylinder");
+        };
+        (
+            ((p - can) * Vec3::new(1.0, 1.0, 0.0)).length(),
+            p.z - can.z,
+            radius,
+            length,
+        )
+    };
+    let (off_axis, z, radius, length) = located(&ControllerParams {
+        touch_on_hand: true,
+        ..cp
+    });
+    assert!(
+        (off_axis - radius).abs() < 1e-3 && z > 0.0 && z < length,
+        "on the hand's surface the touch is on the can's side: {off_axis} m from its axis \
+         (radius {radius}), {z} m up"
+    );
+    let (nearest_palm, ..) = located(&cp);
+    assert!(
+        nearest_palm < radius - 5e-3,
+        "the line's point nearest the palm centre is inside the can: {nearest_palm} m"
+    );
+}
+
 #[test]
 fn shape_distance_survives_the_gjk_run_that_puts_a_standing_handle_164_mm_off_the_table() {
     // The fixture check, the scene checks and the miss clearance measure distances between

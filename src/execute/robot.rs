@@ -85,6 +85,13 @@ pub struct ControllerParams {
     pub wrist_touch_n: f32,
     /// The observer's time constant, s (default: 0.01; first-order low-pass).
     pub observer_time_constant_s: f32,
+    /// A touch felt through the wrist (the observer or the guard) is located where the force's
+    /// line of action enters the hand's own surface (its link shapes at the encoders' joint
+    /// angles: intrinsic contact sensing), falling back to the line's point nearest the palm
+    /// centre when the line misses the hand (default: true). A record written before it existed
+    /// (2026-12-25) reads false, the behaviour it was made with, so its log still replays.
+    #[serde(default)]
+    pub touch_on_hand: bool,
 }
 
 impl Default for ControllerParams {
@@ -104,6 +111,7 @@ impl Default for ControllerParams {
             accel_s: 0.1,
             wrist_touch_n: 3.0,
             observer_time_constant_s: 0.01,
+            touch_on_hand: false,
         }
     }
 }
@@ -274,6 +282,10 @@ impl<'a> RobotIo<'a> {
     /// Tares the touch sensors on the hand as it is now (settled in the preshape).
     pub fn tare_senses(&self, fixtures: KnownFixtures) -> Senses {
         Senses::tare(self.hand, self.w, fixtures)
+    }
+    /// Where a force's line of action enters the hand ([`super::sensing::line_entry_on_hand`]).
+    pub fn line_entry_on_hand(&self, on_line: Vec3, into_hand: Vec3) -> Option<Vec3> {
+        super::sensing::line_entry_on_hand(self.hand, self.w, on_line, into_hand)
     }
     /// What the hand's sensors report this step (pads, joint torques; `sensing`).
     pub fn feel(&self, senses: &mut Senses) -> Option<super::sensing::Felt> {
@@ -570,25 +582,35 @@ pub fn execute(
                 }
             }
             // A touch no pad or joint felt, located on the line of action of the force the wrist
-            // reports, where it crosses nearest the palm centre.
-            let wrench_touch = |f: Vec3, tq: Vec3, sensor: Sensor| Touch {
-                t: io.t(),
-                link: "wrist".into(),
-                finger: match sensor {
-                    Sensor::ExternalForce => "(external force)",
-                    _ => "(wrist force)",
+            // reports: where it enters the hand, else where it passes nearest the palm centre.
+            // `into_hand`: the observer reads the force on the hand, the tared F/T sensor the
+            // arm's extra push against it.
+            let wrench_touch = |f: Vec3, tq: Vec3, into_hand: Vec3, sensor: Sensor| {
+                let on_line = ft_contact_point(io.wrist(), f, tq, at(pos).translation);
+                let point = cp
+                    .touch_on_hand
+                    .then(|| io.line_entry_on_hand(on_line, into_hand))
+                    .flatten()
+                    .unwrap_or(on_line);
+                Touch {
+                    t: io.t(),
+                    link: "wrist".into(),
+                    finger: match sensor {
+                        Sensor::ExternalForce => "(external force)",
+                        _ => "(wrist force)",
+                    }
+                    .into(),
+                    point: crate::math::arr(point),
+                    force_n: f.length(),
+                    palm: false,
+                    sensor,
                 }
-                .into(),
-                point: crate::math::arr(ft_contact_point(io.wrist(), f, tq, at(pos).translation)),
-                force_n: f.length(),
-                palm: false,
-                sensor,
             };
             // Volar: the arm's external-force observer (light touches).
             if observed_touch {
                 let (f, tq) = io.external_wrench();
                 if f.length() > cp.wrist_touch_n {
-                    touch = Some(wrench_touch(f, tq, Sensor::ExternalForce));
+                    touch = Some(wrench_touch(f, tq, f, Sensor::ExternalForce));
                     break;
                 }
             }
@@ -600,7 +622,7 @@ pub fn execute(
             peak_departure = peak_departure.max(departure);
             if departure > cp.wrist_guard_n {
                 if entry.volar {
-                    touch = Some(wrench_touch(df, dtq, Sensor::Wrist));
+                    touch = Some(wrench_touch(df, dtq, -df, Sensor::Wrist));
                 } else {
                     wrist_stop = Some((io.t(), departure));
                 }

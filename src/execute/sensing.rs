@@ -194,3 +194,40 @@ impl Senses {
         })
     }
 }
+
+/// Where a force whose line of action passes through `on_line` along `into_hand` (the direction
+/// it pushes the hand) first meets the hand's surface: the robot's own link shapes at the poses
+/// its joint encoders give. A single contact pushes the hand inwards where the line enters it
+/// (intrinsic contact sensing from a wrist wrench: Salisbury 1984, Bicchi et al. 1993), so on a
+/// convex link this is the contact point itself, and it moves little when friction tilts the
+/// line — unlike the line's point nearest the palm centre. `None` when the line misses the hand
+/// (several contacts whose resultant runs outside it).
+pub fn line_entry_on_hand(
+    hand: &HandModel,
+    w: &SimWorld,
+    on_line: Vec3,
+    into_hand: Vec3,
+) -> Option<Vec3> {
+    use rapier3d::parry::query::Ray;
+    const REACH_M: f32 = 1.0;
+    let d = into_hand.try_normalize()?;
+    let ray = Ray::new(on_line - d * REACH_M, d);
+    let mut best: Option<f32> = None;
+    for (l, link) in hand.tree.links.iter().enumerate() {
+        if link.collisions.is_empty() {
+            continue;
+        }
+        let world_t_link = w.link_pose(crate::model::LinkId(l));
+        for c in &link.collisions {
+            let (shape, fix) = shape_of(&c.geometry);
+            if let Some(toi) =
+                shape.cast_ray(&(world_t_link * c.origin * fix), &ray, 2.0 * REACH_M, true)
+            {
+                if best.is_none_or(|b| toi < b) {
+                    best = Some(toi);
+                }
+            }
+        }
+    }
+    best.map(|toi| ray.point_at(toi))
+}
