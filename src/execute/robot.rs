@@ -88,8 +88,9 @@ pub struct ControllerParams {
     /// A touch felt through the wrist (the observer or the guard) is located where the force's
     /// line of action enters the hand's own surface (its link shapes at the encoders' joint
     /// angles: intrinsic contact sensing), falling back to the line's point nearest the palm
-    /// centre when the line misses the hand (default: true). A record written before it existed
-    /// (2026-12-25) reads false, the behaviour it was made with, so its log still replays.
+    /// centre when the line misses the hand (default: false — the point nearest the palm
+    /// centre; studied in docs/convergence.md, "Tried 2026-12-25": 61 of 84 trials converge
+    /// with it, 63 without). A record written before it existed reads false, as it ran.
     #[serde(default)]
     pub touch_on_hand: bool,
 }
