@@ -319,6 +319,10 @@ pub enum Command {
         /// Study only this scene of the spec (repeatable).
         #[arg(long = "scene", value_name = "SCENE")]
         only_scenes: Vec<String>,
+        /// Study the spec with a parameter changed (sweeps/README.md; over the spec's own
+        /// `params`), e.g. --param touch_on_hand=true; repeatable.
+        #[arg(long = "param", value_name = "KEY=VALUE")]
+        params: Vec<String>,
     },
     /// Physical-faithfulness audit of a finished sweep (DIR/trials/): perfect data held, no
     /// hand–fixture force above the arm's limit, no penetration > 2 mm, object moved < 10 mm

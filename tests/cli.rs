@@ -748,6 +748,63 @@ fn converge_studies_the_hands_and_scenes_it_is_given() {
     assert!(!c.exists());
 }
 
+/// `converge --param` studies the spec with a parameter changed: the same study as a spec whose
+/// `params` set it, named in the table and the JSON; an unknown parameter is a usage error that
+/// writes nothing.
+#[test]
+fn converge_studies_a_spec_with_a_parameter_changed() {
+    let d = setup("cli_converge_param");
+    let plain = write(
+        &d,
+        "plain.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett"], "scenes": ["pinch"],
+            "rho_m": [], "hold_test": false}"#,
+    );
+    let with = write(
+        &d,
+        "with.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett"], "scenes": ["pinch"],
+            "rho_m": [], "hold_test": false, "params": {"dt": 0.003}}"#,
+    );
+    let study = |args: &[&str], json: &std::path::Path| {
+        let mut a = vec!["converge"];
+        a.extend_from_slice(args);
+        a.extend(["--json", json.to_str().unwrap()]);
+        let (code, out, err) = graspmap(&a);
+        assert!(code == 0 || code == 1, "{err}");
+        let v: serde_json::Value = serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap();
+        (v, out)
+    };
+    let (flag, out) = study(
+        &[plain.to_str().unwrap(), "--param", "dt=0.003"],
+        &d.join("flag.json"),
+    );
+    assert!(
+        out.contains("Parameters over the defaults: dt = 0.003."),
+        "{out}"
+    );
+    assert_eq!(flag["params"]["dt"], 0.003);
+    let (spec, _) = study(&[with.to_str().unwrap()], &d.join("spec.json"));
+    assert_eq!(flag["study"], spec["study"]);
+    let (none, _) = study(&[plain.to_str().unwrap()], &d.join("none.json"));
+    assert_ne!(
+        flag["study"]["rows"][0]["position_mm"], none["study"]["rows"][0]["position_mm"],
+        "dt 3 ms is not the default 1/480 s"
+    );
+    let bad = d.join("bad.json");
+    let (code, _, err) = graspmap(&[
+        "converge",
+        plain.to_str().unwrap(),
+        "--param",
+        "dtt=0.003",
+        "--json",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("unknown parameter 'dtt'"), "{err}");
+    assert!(!bad.exists());
+}
+
 #[test]
 fn data_folders_are_found_from_any_working_directory() {
     // From a directory without hands/ or scenes/, the binary finds the checkout it was built

@@ -153,6 +153,7 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             threads,
             only_hands,
             only_scenes,
+            params,
         } => trials::converge(
             hands,
             spec.as_deref(),
@@ -160,6 +161,7 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             scenes_dir,
             *threads,
             [only_hands, only_scenes],
+            &param_flags(params)?,
         ),
         Command::Bench {
             objects_dir,

@@ -324,6 +324,7 @@ pub(super) fn converge(
     scenes_dir: &Path,
     threads: usize,
     [only_hands, only_scenes]: [&[String]; 2],
+    params: &[(String, String)],
 ) -> Result<i32> {
     if let (Some(o), Some(j)) = (out, json) {
         if crate::error::resolved_path(o) == crate::error::resolved_path(j) {
@@ -345,6 +346,15 @@ pub(super) fn converge(
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
     };
+    for (k, v) in params {
+        spec.params
+            .insert(k.clone(), crate::trial::params::value_of(v));
+    }
+    if !params.is_empty() {
+        crate::trial::Params::default()
+            .with(&spec.params)
+            .map_err(|e| Error::Usage(format!("--param: {e}")))?;
+    }
     restrict(&mut spec.hands, only_hands, "--hand", "hand", &spec.name)?;
     restrict(
         &mut spec.scenes,
@@ -372,7 +382,16 @@ pub(super) fn converge(
         .map_err(|e| Error::Usage(format!("thread pool: {e}")))?;
     let t0 = std::time::Instant::now();
     let study = pool.install(|| crate::sweep::convergence::study(&models, &spec))?;
-    let md = study.markdown();
+    let mut md = study.markdown();
+    if !spec.params.is_empty() {
+        // The study's "defaults" column is the spec's parameters: say which.
+        let set: Vec<String> = spec
+            .params
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        md = format!("Parameters over the defaults: {}.\n\n{md}", set.join(", "));
+    }
     print!("{md}");
     if let Some(o) = out {
         crate::error::write_atomic(o, md.as_bytes())?;
@@ -381,6 +400,7 @@ pub(super) fn converge(
     if let Some(j) = json {
         let doc = serde_json::json!({
             "sweep": spec.name,
+            "params": spec.params,
             "study": study,
             "ensembles": study.ensembles(),
             "hand_scenes": study.hand_scenes(),

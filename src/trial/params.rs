@@ -41,6 +41,12 @@ fn set_field<T: Serialize + serde::de::DeserializeOwned>(
     Some(serde_json::from_value(j).map_err(|e| format!("{key} = {value}: {e}")))
 }
 
+/// A parameter value from command-line text: JSON (`0.5`, `4`, `true`), else the text as a
+/// string (so the error names what was given).
+pub fn value_of(text: &str) -> Value {
+    serde_json::from_str(text.trim()).unwrap_or(Value::String(text.trim().to_string()))
+}
+
 impl Params {
     /// The same parameters at half the timestep (SPEC §3's check; the convergence study's dt/2).
     pub fn at_half_timestep(&self) -> Params {
@@ -74,9 +80,7 @@ impl Params {
 
     /// Sets one parameter from text (`0.5`, `4`, `true`), as on the command line.
     pub fn set_str(&mut self, key: &str, text: &str) -> Result<(), String> {
-        let v: Value =
-            serde_json::from_str(text.trim()).unwrap_or(Value::String(text.trim().to_string()));
-        self.set(key, &v)
+        self.set(key, &value_of(text))
     }
 
     /// These parameters with `overrides` applied in name order, then validated.
