@@ -6,7 +6,6 @@
 //! or wrist-force rise. The sensor model of each hand is documented in `hands/README.md`.
 
 use crate::math::{Pose, Vec3};
-use crate::model::urdf::shape_of;
 use crate::model::{HandModel, JointId, ObjectModel};
 use crate::sim::contacts::Touching;
 use crate::sim::SimWorld;
@@ -47,10 +46,7 @@ impl KnownFixtures {
     pub fn new(fixtures: &[(ObjectModel, Pose)]) -> KnownFixtures {
         let mut shapes = Vec::new();
         for (f, pose) in fixtures {
-            for s in &f.shapes {
-                let (shape, fix) = shape_of(&s.geometry);
-                shapes.push((shape, *pose * s.origin * fix));
-            }
+            shapes.extend(f.shapes.iter().map(|s| s.placed(*pose)));
         }
         KnownFixtures { shapes }
     }
@@ -68,8 +64,7 @@ impl KnownFixtures {
     pub fn distance_to_link(&self, hand: &HandModel, world_t_link: Pose, link: usize) -> f32 {
         let mut best = f32::INFINITY;
         for c in &hand.tree.links[link].collisions {
-            let (sa, fa) = shape_of(&c.geometry);
-            let pa = world_t_link * c.origin * fa;
+            let (sa, pa) = c.placed(world_t_link);
             for (sb, pb) in &self.shapes {
                 best = best.min(crate::math::shape_distance(
                     &pa,
@@ -219,10 +214,8 @@ pub fn line_entry_on_hand(
         }
         let world_t_link = w.link_pose(crate::model::LinkId(l));
         for c in &link.collisions {
-            let (shape, fix) = shape_of(&c.geometry);
-            if let Some(toi) =
-                shape.cast_ray(&(world_t_link * c.origin * fix), &ray, 2.0 * REACH_M, true)
-            {
+            let (shape, pose) = c.placed(world_t_link);
+            if let Some(toi) = shape.cast_ray(&pose, &ray, 2.0 * REACH_M, true) {
                 if best.is_none_or(|b| toi < b) {
                     best = Some(toi);
                 }

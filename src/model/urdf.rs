@@ -750,19 +750,23 @@ pub fn shape_of(g: &Geometry) -> (rapier3d::geometry::SharedShape, Pose) {
     }
 }
 
+impl Shape {
+    /// The collision shape and its world pose when its link frame is at `world_t_link`.
+    pub fn placed(&self, world_t_link: Pose) -> (rapier3d::geometry::SharedShape, Pose) {
+        let (shape, fix) = shape_of(&self.geometry);
+        (shape, world_t_link * self.origin * fix)
+    }
+}
+
 /// Distance between two shapes at their poses, m (0 when they touch or overlap).
 pub fn distance(a: &Shape, world_t_a: Pose, b: &Shape, world_t_b: Pose) -> f32 {
-    let (sa, fa) = shape_of(&a.geometry);
-    let (sb, fb) = shape_of(&b.geometry);
-    let (pa, pb) = (world_t_a * a.origin * fa, world_t_b * b.origin * fb);
+    let ((sa, pa), (sb, pb)) = (a.placed(world_t_a), b.placed(world_t_b));
     crate::math::shape_distance(&pa, sa.as_ref(), &pb, sb.as_ref())
 }
 
 /// Penetration depth of two primitives placed in the world (0 when apart), m.
 pub fn penetration(a: &Shape, world_t_a: Pose, b: &Shape, world_t_b: Pose) -> f32 {
-    let (sa, fa) = shape_of(&a.geometry);
-    let (sb, fb) = shape_of(&b.geometry);
-    let (pa, pb) = (world_t_a * a.origin * fa, world_t_b * b.origin * fb);
+    let ((sa, pa), (sb, pb)) = (a.placed(world_t_a), b.placed(world_t_b));
     rapier3d::parry::query::contact(&pa, sa.as_ref(), &pb, sb.as_ref(), 0.0)
         .ok()
         .flatten()

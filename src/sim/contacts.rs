@@ -254,12 +254,12 @@ pub fn external_wrench(w: &SimWorld, about: Vec3) -> (Vec3, Vec3) {
         else {
             continue;
         };
+        // The solver pushes body 1 along −normal and body 2 the other way.
+        let sign = if hand_is_1 { 1.0 } else { -1.0 };
         for m in pair.solver_manifolds() {
-            // The solver pushes body 1 along −normal and body 2 the other way.
             let dir1 = -m.data.normal;
             let t1 = dir1.orthonormal_vector();
             let t2 = dir1.cross(t1);
-            let sign = if hand_is_1 { 1.0 } else { -1.0 };
             for i in solved_ids(m) {
                 let Some(p) = m.points.get(i) else { continue };
                 let ti = p.data.tangent_impulse;
