@@ -1126,3 +1126,67 @@ fn the_start_penetration_is_measured_in_the_preshape_the_hand_is_built_in() {
         depth * 1e3
     );
 }
+
+/// `squeeze_s` (off by default): the stalled fingers keep pressing with their stall torque for
+/// that long after the last one stalls, and only then is the grasp read. The stalls themselves
+/// are untouched, the same links stay on the can and they still press.
+#[test]
+fn a_squeeze_after_the_last_stall_keeps_the_fingers_pressing() {
+    use std::collections::BTreeSet;
+    let hand = load_hand("barrett");
+    let run = |squeeze_s: f32| {
+        let p = SimParams {
+            squeeze_s,
+            ..SimParams::default()
+        };
+        run_close(
+            &hand,
+            "wrap",
+            &object("large_cylinder"),
+            &[(object("table"), Pose::IDENTITY)],
+            Placement::Side,
+            0.002,
+            &p,
+        )
+        .unwrap()
+    };
+    let (plain, squeezed) = (run(0.0), run(0.2));
+    let extra = squeezed.outcome.duration_s - plain.outcome.duration_s;
+    let dt = SimParams::default().dt;
+    assert!(
+        (extra - 0.2).abs() <= 1.5 * dt,
+        "the squeeze added {extra} s, asked 0.2 s"
+    );
+    let ends = |r: &graspmap::sim::demo::CloseResult| {
+        r.outcome
+            .joints
+            .iter()
+            .map(|j| (j.joint.clone(), j.stalled, j.reached_target))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(ends(&plain), ends(&squeezed), "the stalls changed");
+    let links = |r: &graspmap::sim::demo::CloseResult| {
+        r.contacts
+            .iter()
+            .filter(|c| c.force_n > 0.0)
+            .map(|c| c.link.clone())
+            .collect::<BTreeSet<_>>()
+    };
+    assert!(links(&plain).len() >= 3, "{:?}", links(&plain));
+    assert_eq!(links(&plain), links(&squeezed));
+    let force =
+        |r: &graspmap::sim::demo::CloseResult| r.contacts.iter().map(|c| c.force_n).sum::<f32>();
+    assert!(
+        force(&squeezed) > 0.5 * force(&plain),
+        "after the squeeze {} N on the can, {} N at the last stall",
+        force(&squeezed),
+        force(&plain)
+    );
+    for bad in [-0.1, f32::NAN, 11.0] {
+        let p = SimParams {
+            squeeze_s: bad,
+            ..SimParams::default()
+        };
+        assert!(p.validate().is_err(), "squeeze_s {bad} accepted");
+    }
+}

@@ -291,6 +291,15 @@ pub fn close(
             on_step(w);
         }
     }
+    // The stalled drives keep pressing with their stall torque (their velocity motors stay
+    // on): a squeeze lets the grasp come to rest before it is read.
+    if params.squeeze_s > 0.0 && !timed_out {
+        let until = w.t + params.squeeze_s;
+        while w.t < until {
+            w.step();
+            on_step(w);
+        }
+    }
     let joints = drives
         .iter()
         .map(|d| {

@@ -81,6 +81,11 @@ pub struct SimParams {
     pub close_timeout_s: f32,
     /// Time to settle the preshape before anything moves, s (default: 0.05).
     pub settle_s: f32,
+    /// Time the stalled fingers keep squeezing after the last one stalls, before the contacts
+    /// are taken and the hold test starts, s (default: 0: closing ends at the last stall, the
+    /// SPEC's "until every finger stalls"). A squeezed grasp then comes to rest; measured over
+    /// the convergence table in docs/convergence.md ("Tried 2026-12-25").
+    pub squeeze_s: f32,
     /// The arm: the wrist follows its command through a compliant coupling whose force is
     /// limited to this, N (default: 150, a KUKA LWR-class arm at the wrist).
     pub arm_force_limit_n: f32,
@@ -116,6 +121,7 @@ impl Default for SimParams {
             stall_dwell_s: 0.05,
             close_timeout_s: 5.0,
             settle_s: 0.05,
+            squeeze_s: 0.0,
             arm_force_limit_n: 150.0,
             arm_torque_limit_nm: 15.0,
             arm_stiffness_n_m: 5000.0,
@@ -189,6 +195,12 @@ impl SimParams {
             return Err(
                 "dt must be >= 1e-5 s, close_timeout_s <= 60 s and settle_s <= 10 s".into(),
             );
+        }
+        if !(self.squeeze_s.is_finite() && (0.0..=10.0).contains(&self.squeeze_s)) {
+            return Err(format!(
+                "squeeze_s must be in [0, 10] s, got {}",
+                self.squeeze_s
+            ));
         }
         Ok(())
     }
