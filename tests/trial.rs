@@ -652,3 +652,20 @@ fn the_wrist_sensor_weighs_the_hand_then_the_held_can() {
         first.wrist_force
     );
 }
+
+/// Every parameter a spec's `params` or `--param` accepts has a row in sweeps/README.md's
+/// table, the one place a user looks them up.
+#[test]
+fn every_parameter_is_documented_in_the_sweeps_readme() {
+    let readme = std::fs::read_to_string(repo().join("sweeps/README.md")).unwrap();
+    let rows: Vec<&str> = readme.lines().filter(|l| l.starts_with("| `")).collect();
+    let missing: Vec<String> = Params::names()
+        .into_iter()
+        .filter(|n| !rows.iter().any(|r| r.starts_with(&format!("| `{n}` |"))))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "parameters without a row in sweeps/README.md: {missing:?}"
+    );
+    assert!(Params::names().len() >= 30, "{:?}", Params::names());
+}
