@@ -116,6 +116,36 @@ pub struct Row {
     pub knife_edge: bool,
 }
 
+/// What moved in a trial that did not converge (docs/convergence.md, "At a glance").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    /// The same class at every setting; a VF error moved by the tolerance or more.
+    VfErrors,
+    /// The same outcome at every setting; the fingers in contact or the VF counts changed.
+    Contacts,
+    /// The outcome changed.
+    Outcome,
+}
+
+impl Row {
+    /// What moved, for a trial that did not converge; `None` for one that did.
+    pub fn failure(&self) -> Option<Failure> {
+        if self.converged {
+            None
+        } else if self.same_class {
+            Some(Failure::VfErrors)
+        } else if self
+            .classes
+            .iter()
+            .all(|c| c.outcome == self.classes[0].outcome)
+        {
+            Some(Failure::Contacts)
+        } else {
+            Some(Failure::Outcome)
+        }
+    }
+}
+
 /// One trial's row from its readings at the study's settings (the defaults first) and at the
 /// probe.
 pub fn row(id: &str, readings: &[Reading], probe: &Reading) -> Row {
@@ -517,6 +547,17 @@ impl Study {
             self.settings.join(", "),
             self.probe
         );
+        if c < n {
+            let count = |f: Failure| self.rows.iter().filter(|r| r.failure() == Some(f)).count();
+            let _ = writeln!(
+                s,
+                "Of the {} that do not converge, {} keep their class (a VF error moves by the tolerance or more), {} keep their outcome but change the fingers in contact or the VF counts, {} change their outcome.\n",
+                n - c,
+                count(Failure::VfErrors),
+                count(Failure::Contacts),
+                count(Failure::Outcome)
+            );
+        }
         let (rc, _) = self.robot_converged();
         let (hc, hn) = self.references_converged();
         let _ = writeln!(
@@ -653,7 +694,7 @@ impl Study {
 mod tests {
     use super::{
         condition_of, count_tolerance, hand_scene_of, row, row_with_fixed_reference, Class,
-        Reading, Study,
+        Failure, Reading, Study,
     };
     use crate::sweep::criterion::spread;
 
@@ -698,6 +739,51 @@ mod tests {
         moved[2] = reading("dropped", &["f1", "f2"], Some(11.0), Some(20.5));
         let r = row("t", &moved, &held(10.1, 20.1));
         assert!(!r.converged && !r.same_class && !r.knife_edge);
+    }
+
+    #[test]
+    fn a_trial_that_does_not_converge_says_what_moved() {
+        let held = |f: &[&str], o| reading("held", f, Some(10.0), Some(o));
+        let four = |r: [Reading; 4]| row("t", &r, &r[0].clone());
+        let steady = four([
+            held(&["f1", "f2"], 20.0),
+            held(&["f1", "f2"], 21.0),
+            held(&["f1", "f2"], 20.5),
+            held(&["f1", "f2"], 22.0),
+        ]);
+        assert_eq!(steady.failure(), None);
+        let turned = four([
+            held(&["f1", "f2"], 20.0),
+            held(&["f1", "f2"], 21.0),
+            held(&["f1", "f2"], 27.0),
+            held(&["f1", "f2"], 22.0),
+        ]);
+        assert_eq!(turned.failure(), Some(Failure::VfErrors));
+        let finger = four([
+            held(&["f1", "f2"], 20.0),
+            held(&["f1"], 21.0),
+            held(&["f1", "f2"], 20.5),
+            held(&["f1", "f2"], 22.0),
+        ]);
+        assert_eq!(finger.failure(), Some(Failure::Contacts));
+        let dropped = four([
+            held(&["f1", "f2"], 20.0),
+            held(&["f1", "f2"], 21.0),
+            reading("dropped", &["f1", "f2"], Some(10.0), Some(20.5)),
+            held(&["f1", "f2"], 22.0),
+        ]);
+        assert_eq!(dropped.failure(), Some(Failure::Outcome));
+        let st = Study {
+            settings: vec!["a".into(), "b".into(), "c".into(), "d".into()],
+            probe: "p".into(),
+            rows: vec![steady, turned, finger, dropped],
+            references: Vec::new(),
+        };
+        assert!(
+            st.markdown().contains("Of the 3 that do not converge, 1 keep their class (a VF error moves by the tolerance or more), 1 keep their outcome but change the fingers in contact or the VF counts, 1 change their outcome."),
+            "{}",
+            st.markdown()
+        );
     }
 
     #[test]
