@@ -142,6 +142,16 @@ pub fn hold_open(hand: &HandModel, w: &mut SimWorld, pre: &Preshape) {
     }
 }
 
+/// Steps the world for `secs` of simulated time (at least until `w.t` reaches its start plus
+/// `secs`), calling `on_step` after every step.
+fn step_for(w: &mut SimWorld, secs: f32, on_step: &mut impl FnMut(&SimWorld)) {
+    let until = w.t + secs;
+    while w.t < until {
+        w.step();
+        on_step(w);
+    }
+}
+
 /// Steps the world while closing; `on_step` sees the world after every step (for traces,
 /// logs and tactile checks). Returns when all drives are done or on timeout.
 pub fn close(
@@ -285,20 +295,12 @@ pub fn close(
     // A slider pressing with its stall force (applied from the stall on) reaches its squeeze
     // over a dwell: the grasp ends when it has.
     if !w.slider_forces.is_empty() && !timed_out {
-        let until = w.t + params.stall_dwell_s;
-        while w.t < until {
-            w.step();
-            on_step(w);
-        }
+        step_for(w, params.stall_dwell_s, &mut on_step);
     }
     // The stalled drives keep pressing with their stall torque (their velocity motors stay
     // on): a squeeze lets the grasp come to rest before it is read.
     if params.squeeze_s > 0.0 && !timed_out {
-        let until = w.t + params.squeeze_s;
-        while w.t < until {
-            w.step();
-            on_step(w);
-        }
+        step_for(w, params.squeeze_s, &mut on_step);
     }
     let joints = drives
         .iter()
