@@ -549,13 +549,29 @@ impl Study {
         );
         if c < n {
             let count = |f: Failure| self.rows.iter().filter(|r| r.failure() == Some(f)).count();
+            // Verbs agree with the count: "1 keeps its class", "2 keep their class".
+            let says = |k: usize, one: &str, many: &str| {
+                format!("{k} {}", if k == 1 { one } else { many })
+            };
             let _ = writeln!(
                 s,
-                "Of the {} that do not converge, {} keep their class (a VF error moves by the tolerance or more), {} keep their outcome but change the fingers in contact or the VF counts, {} change their outcome.\n",
-                n - c,
-                count(Failure::VfErrors),
-                count(Failure::Contacts),
-                count(Failure::Outcome)
+                "Of the {}, {} (a VF error moves by the tolerance or more), {}, {}.\n",
+                says(n - c, "that does not converge", "that do not converge"),
+                says(
+                    count(Failure::VfErrors),
+                    "keeps its class",
+                    "keep their class"
+                ),
+                says(
+                    count(Failure::Contacts),
+                    "keeps its outcome but changes the fingers in contact or the VF counts",
+                    "keep their outcome but change the fingers in contact or the VF counts"
+                ),
+                says(
+                    count(Failure::Outcome),
+                    "changes its outcome",
+                    "change their outcome"
+                )
             );
         }
         let (rc, _) = self.robot_converged();
@@ -780,7 +796,7 @@ mod tests {
             references: Vec::new(),
         };
         assert!(
-            st.markdown().contains("Of the 3 that do not converge, 1 keep their class (a VF error moves by the tolerance or more), 1 keep their outcome but change the fingers in contact or the VF counts, 1 change their outcome."),
+            st.markdown().contains("Of the 3 that do not converge, 1 keeps its class (a VF error moves by the tolerance or more), 1 keeps its outcome but changes the fingers in contact or the VF counts, 1 changes its outcome."),
             "{}",
             st.markdown()
         );
