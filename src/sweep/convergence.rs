@@ -792,11 +792,21 @@ mod tests {
         let st = Study {
             settings: vec!["a".into(), "b".into(), "c".into(), "d".into()],
             probe: "p".into(),
-            rows: vec![steady, turned, finger, dropped],
+            rows: vec![steady.clone(), turned.clone(), finger.clone(), dropped],
             references: Vec::new(),
         };
         assert!(
             st.markdown().contains("Of the 3 that do not converge, 1 keeps its class (a VF error moves by the tolerance or more), 1 keeps its outcome but changes the fingers in contact or the VF counts, 1 changes its outcome."),
+            "{}",
+            st.markdown()
+        );
+        // Any other count takes the plural.
+        let st = Study {
+            rows: vec![turned.clone(), turned, finger.clone(), finger, steady],
+            ..st
+        };
+        assert!(
+            st.markdown().contains("Of the 4 that do not converge, 2 keep their class (a VF error moves by the tolerance or more), 2 keep their outcome but change the fingers in contact or the VF counts, 0 change their outcome."),
             "{}",
             st.markdown()
         );
