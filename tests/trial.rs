@@ -622,10 +622,12 @@ fn the_wrist_sensor_weighs_the_hand_then_the_held_can() {
         .sum();
     let can_mass = models.scenes["large_diameter"].object.mass;
     let tare = t.execution.as_ref().unwrap().wrist_tare.expect("a tare");
+    // Within 5 %: the tare is read at the end of the 50 ms settle, while the preshape's own
+    // settling still rocks the hand on the arm (12.22 N against 11.87 N steady, Barrett).
     assert_close(
         tare[2],
         hand_mass * g,
-        0.02 * hand_mass * g,
+        0.05 * hand_mass * g,
         "tare = the hand's weight",
     );
     // The last 0.2 s of the dwell at the top: hand and can hang still on the wrist.
@@ -651,6 +653,28 @@ fn the_wrist_sensor_weighs_the_hand_then_the_held_can() {
         "{:?}",
         first.wrist_force
     );
+}
+
+/// An object held by friction rises with the hand, no more (docs/rapier-notes.md §5.21): with
+/// the arm's motors solved again in Rapier's unbiased pass (upstream's behaviour,
+/// `arm_in_stabilization_pass`) the Barrett Pinch block climbed 5 mm above a 100 mm lift.
+#[test]
+fn an_object_held_by_friction_rises_with_the_hand_and_no_more() {
+    let models = repo_models(&["barrett".to_string()], &["pinch".to_string()]);
+    let spec = TrialSpec::single("barrett", "pinch", ObjectError::NONE, 0, true);
+    let rise = |p: &Params| {
+        let o = graspmap::trial::run(&models, &spec, p).unwrap();
+        let h = o.trial.unwrap().hold.unwrap();
+        assert!(h.held, "the perfect-data block is held");
+        (h.object_rise_m - h.lifted_m) * 1e3
+    };
+    let d = rise(&Params::default());
+    assert!((-2.0..=1.0).contains(&d), "rose {d} mm beyond the lift");
+    let mut p = Params::default();
+    p.set("arm_in_stabilization_pass", &serde_json::json!(true))
+        .unwrap();
+    let u = rise(&p);
+    assert!(u > 3.0, "upstream's double solve climbs: {u} mm");
 }
 
 /// Every parameter a spec's `params` or `--param` accepts has a row in sweeps/README.md's

@@ -328,6 +328,7 @@ impl SimWorld {
         ip.num_internal_pgs_iterations = params.internal_pgs_iterations;
         ip.num_internal_stabilization_iterations = params.internal_stabilization_iterations;
         ip.friction_in_bias_pass = params.friction_in_bias_pass;
+        ip.generic_motors_in_stabilization_pass = params.arm_in_stabilization_pass;
         ip.contact_softness.natural_frequency = params.contact_frequency_hz;
         ip.contact_softness.damping_ratio = params.contact_damping_ratio;
         ip.static_contact_softness.natural_frequency = params.static_contact_frequency_hz;
