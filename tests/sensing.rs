@@ -133,15 +133,6 @@ fn barrett_trial(
     error: &str,
     cp: &graspmap::execute::ControllerParams,
 ) -> (graspmap::model::Scene, graspmap::execute::trial::Trial) {
-    barrett_trial_at(scene, error, cp, &SimParams::default())
-}
-
-fn barrett_trial_at(
-    scene: &str,
-    error: &str,
-    cp: &graspmap::execute::ControllerParams,
-    sim: &SimParams,
-) -> (graspmap::model::Scene, graspmap::execute::trial::Trial) {
     use graspmap::execute::trial::human_grasp_centre;
     use graspmap::execute::{run_trial, ObjectError, TrialSpec};
     let hand = load_hand("barrett");
@@ -151,7 +142,7 @@ fn barrett_trial_at(
     let err = ObjectError::parse(error).unwrap();
     let spec = TrialSpec::single(&hand.name, &sc.name, err, 0, false);
     let centre = human_grasp_centre(Some(&human), sc.grasp);
-    let t = run_trial(&hand, &sc, &spec, centre, sim, cp).unwrap();
+    let t = run_trial(&hand, &sc, &spec, centre, &SimParams::default(), cp).unwrap();
     (sc, t)
 }
 
@@ -183,7 +174,7 @@ fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
     }
 }
 
-/// Barrett Large Diameter with the can believed 5 cm off at 240 deg: F3's proximal link, which
+/// Barrett Large Diameter with the can believed 5 cm off at 60 deg: F1's proximal link, which
 /// has no pad, strikes the can first, and the push runs along the finger, so its joint torque
 /// does not rise. With the arm's external-wrench observer off (`wrist_touch_n` 0) nothing
 /// feels it and the can is driven along the table before the hand closes; with it (the
@@ -192,7 +183,7 @@ fn a_finger_that_hits_first_is_felt_by_joint_torque_and_triggers_a_replan() {
 #[test]
 fn a_strike_no_sensor_feels_is_felt_by_the_arms_external_force_observer() {
     use graspmap::execute::ControllerParams;
-    let trial = |cp: &ControllerParams| barrett_trial("large_diameter", "5cm@240deg", cp);
+    let trial = |cp: &ControllerParams| barrett_trial("large_diameter", "5cm@60deg", cp);
     let cp = ControllerParams::default();
     assert_eq!(cp.wrist_touch_n, 3.0);
     // A log's parameter record written before the touch existed reads "off", the behaviour it
@@ -266,9 +257,6 @@ fn a_line_of_action_enters_the_hand_on_the_side_it_pushes_from() {
 /// its joint angles). On the Barrett Large Diameter strike (F1's proximal link on the can, one
 /// contact) that is the contact itself, on the can's side; the default, the line's point
 /// nearest the palm centre, lies inside the can. A record without the field reads "off".
-/// The strike is the one the option was measured on (5 cm / 60 deg, with the arm's motors
-/// solved twice per substep as then): at the shipped physics the wrench felt at that strike has
-/// a line of action that misses the hand's shapes, and the option falls back to the default.
 #[test]
 fn a_wrist_felt_touch_is_located_where_its_line_of_action_enters_the_hand() {
     use graspmap::execute::ControllerParams;
@@ -278,11 +266,7 @@ fn a_wrist_felt_touch_is_located_where_its_line_of_action_enters_the_hand() {
     let old: ControllerParams = serde_json::from_str(r#"{"wrist_touch_n": 3.0}"#).unwrap();
     assert!(!old.touch_on_hand);
     let located = |cp: &ControllerParams| {
-        let sim = SimParams {
-            arm_in_stabilization_pass: true,
-            ..SimParams::default()
-        };
-        let (sc, t) = barrett_trial_at("large_diameter", "5cm@60deg", cp, &sim);
+        let (sc, t) = barrett_trial("large_diameter", "5cm@60deg", cp);
         let first = t
             .execution
             .unwrap()

@@ -622,12 +622,10 @@ fn the_wrist_sensor_weighs_the_hand_then_the_held_can() {
         .sum();
     let can_mass = models.scenes["large_diameter"].object.mass;
     let tare = t.execution.as_ref().unwrap().wrist_tare.expect("a tare");
-    // Within 5 %: the tare is read at the end of the 50 ms settle, while the preshape's own
-    // settling still rocks the hand on the arm (12.22 N against 11.87 N steady, Barrett).
     assert_close(
         tare[2],
         hand_mass * g,
-        0.05 * hand_mass * g,
+        0.02 * hand_mass * g,
         "tare = the hand's weight",
     );
     // The last 0.2 s of the dwell at the top: hand and can hang still on the wrist.
@@ -655,26 +653,39 @@ fn the_wrist_sensor_weighs_the_hand_then_the_held_can() {
     );
 }
 
-/// An object held by friction rises with the hand, no more (docs/rapier-notes.md §5.21): with
-/// the arm's motors solved again in Rapier's unbiased pass (upstream's behaviour,
-/// `arm_in_stabilization_pass`) the Barrett Pinch block climbed 5 mm above a 100 mm lift.
+/// An object held by friction climbs in a hand on the arm (docs/rapier-notes.md §5.21): Rapier
+/// solves the arm's motors again after the positions were integrated. The climb is
+/// proportional to the substep (it halves at dt/2), and with `arm_in_stabilization_pass` off
+/// (the vendored option) it is gone: the Barrett Pinch block rises with a 100 mm lift and no
+/// more.
 #[test]
-fn an_object_held_by_friction_rises_with_the_hand_and_no_more() {
+fn an_object_held_by_friction_climbs_with_the_substep_unless_the_arm_is_solved_once() {
     let models = repo_models(&["barrett".to_string()], &["pinch".to_string()]);
     let spec = TrialSpec::single("barrett", "pinch", ObjectError::NONE, 0, true);
-    let rise = |p: &Params| {
+    let climb = |p: &Params| {
         let o = graspmap::trial::run(&models, &spec, p).unwrap();
         let h = o.trial.unwrap().hold.unwrap();
         assert!(h.held, "the perfect-data block is held");
         (h.object_rise_m - h.lifted_m) * 1e3
     };
-    let d = rise(&Params::default());
-    assert!((-2.0..=1.0).contains(&d), "rose {d} mm beyond the lift");
-    let mut p = Params::default();
-    p.set("arm_in_stabilization_pass", &serde_json::json!(true))
+    let p = Params::default();
+    let at_dt = climb(&p);
+    let mut half = p;
+    half.sim.dt = p.sim.dt / 2.0;
+    let at_half = climb(&half);
+    assert!(at_dt > 3.0, "climbs at dt: {at_dt} mm");
+    assert!(
+        at_half < 0.6 * at_dt,
+        "the climb shrinks with the substep: {at_dt} mm at dt, {at_half} mm at dt/2"
+    );
+    let mut once = p;
+    once.set("arm_in_stabilization_pass", &serde_json::json!(false))
         .unwrap();
-    let u = rise(&p);
-    assert!(u > 3.0, "upstream's double solve climbs: {u} mm");
+    let d = climb(&once);
+    assert!(
+        (-2.0..=1.0).contains(&d),
+        "solved once: rose {d} mm beyond the lift"
+    );
 }
 
 /// Every parameter a spec's `params` or `--param` accepts has a row in sweeps/README.md's

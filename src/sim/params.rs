@@ -25,12 +25,13 @@ pub struct SimParams {
     /// `friction_in_bias_pass`: friction only in the unbiased pass); true converged 45 of 84.
     pub friction_in_bias_pass: bool,
     /// Solve the arm coupling's motors again in the unbiased (stabilisation) pass of each
-    /// substep, as upstream Rapier does (default: false; the vendored Rapier's
-    /// `generic_motors_in_stabilization_pass`). Positions are integrated between the two
-    /// passes, so a second solve of the arm's spring gives the hand a velocity its position
-    /// never follows, and whatever the hand holds by friction rides on it: an object lifted in
-    /// the hand climbed at about 2·g·h (h = dt / solver_iterations; 10 mm/s at the defaults:
-    /// docs/rapier-notes.md §5.21).
+    /// substep, as upstream Rapier does (default: true; false sets the vendored Rapier's
+    /// `generic_motors_in_stabilization_pass` off). Positions are integrated between the two
+    /// passes, so the second solve gives the hand a velocity its position never follows, and
+    /// whatever the hand holds by friction rides on it: an object lifted in the hand climbs at
+    /// about 2·g·h (h = dt / solver_iterations; 10 mm/s at the defaults). Off, the climb is
+    /// gone but the hand floats free of the arm in that pass and other trials stop converging
+    /// (docs/rapier-notes.md §5.21, docs/convergence.md "Tried 2026-12-25").
     pub arm_in_stabilization_pass: bool,
     /// Contact stiffness as a natural frequency, Hz (default: 120). Rapier's 30 Hz let light
     /// links sink 2–8 mm into curved objects; 120 Hz gives ≤ 1.8 mm.
@@ -116,7 +117,7 @@ impl Default for SimParams {
             internal_pgs_iterations: 1,
             internal_stabilization_iterations: 1,
             friction_in_bias_pass: false,
-            arm_in_stabilization_pass: false,
+            arm_in_stabilization_pass: true,
             contact_frequency_hz: 120.0,
             contact_damping_ratio: 10.0,
             static_contact_frequency_hz: 60.0,

@@ -411,7 +411,7 @@ pub fn report_md(
         let _ = writeln!(s, "{} of {} trials moved the object 10 mm or more before the hand closed, on the approach or its replans ({held} of them then held it; {unsensed} sensed no touch on the way; largest {:.1} mm, `{}`). Their VF errors are taken where the object ended, but the grasp was made on a shoved object: `object_shift_before_close_mm` in trials.csv; `graspmap run` names the link that touched it first.\n", shoved.len(), records.len(), most.object_shift_before_close_m * 1e3, most.plan.id);
     }
     if climbed > 0 {
-        let _ = writeln!(s, "Of the {} held trials, {climbed} are flagged `object_climbed`: the object rose more than 5 mm beyond the lift, creeping up against the squeezing hand (a solver artifact at few iterations, docs/convergence.md) — read those holds with care.\n", held.len());
+        let _ = writeln!(s, "Of the {} held trials, {climbed} are flagged `object_climbed`: the object rose more than 5 mm beyond the lift, climbing in the hand: Rapier solves the arm's motors again after each substep's positions are integrated and friction hands that velocity to what the hand holds, a solver artefact that shrinks with the timestep and can hide a slow slip (docs/rapier-notes.md §5.21) — read those holds with care.\n", held.len());
     }
     let _ = writeln!(s, "![VF errors](errors.svg)\n");
     if figure {
