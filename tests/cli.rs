@@ -881,13 +881,14 @@ fn number_after(out: &str, label: &str) -> f32 {
 }
 
 /// A squeezed object that creeps up beyond the lift is flagged, not silently "held": Barrett
-/// Power Sphere rises far more than the 10 cm lift (docs/convergence.md); a can held by
-/// Barrett Large Diameter follows the arm and is not flagged.
+/// Power Sphere rises far more than the 10 cm lift (the arm's motors solved twice per substep,
+/// docs/rapier-notes.md §5.21); a can held by Barrett Large Diameter follows the arm and is
+/// not flagged.
 #[test]
 fn an_object_that_climbs_out_of_the_squeeze_is_flagged() {
     let rise = |out: &str| number_after(out, "object rose");
-    // At the defaults Barrett Power Sphere 5 cm off at 120 deg rises ~23 mm beyond the lift
-    // (docs/convergence.md); Barrett Large Diameter follows the arm.
+    // At the defaults Barrett Power Sphere 5 cm off at 120 deg rises ~18 mm beyond the lift;
+    // Barrett Large Diameter follows the arm.
     for (scene, error, climbs) in [
         ("power_sphere", "5cm@120deg", true),
         ("large_diameter", "0", false),
