@@ -28,9 +28,12 @@ default sweep (no hold test) at 2, 1, 0.5 and 0.25 ms (`--converge-dt`), its con
 end of closing scored by `graspmap vf` against graspmap's human reference, a trial converged
 when the fingers on the object and the VF counts are the same at every timestep and the VF
 errors stay within 3 mm / 5 degrees; graspmap's own study of the same trials beside it. The
-hand moves straight through graspmap's waypoints in its preshape, or with `--traced` follows
-the wrist motion graspmap recorded (approach, replans and the arm's compliance included), and
-closes when graspmap closed. docs/convergence.md has the table.
+hand starts in graspmap's preshape and moves straight through graspmap's waypoints on a stiff
+weld, or with `--traced` replays the wrist motion graspmap recorded (pose and velocity set
+every step: approach, replans and the arm's compliance are graspmap's), and closes as graspmap
+does (per finger to its preshape's target or a stall, then the TorqueSwitch: the distal joint
+closes on alone; `--coupled` keeps the URDF's 1/3 coupling instead).
+docs/convergence.md has the table.
 """
 import argparse
 import csv
@@ -47,6 +50,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BETAS = [None, 0, 60, 120, 180, 240, 300]
 BASE_T_PALM_Z = 0.0805  # hands/barrett/barrett.urdf: palm frame 80.5 mm above the base
 FLEXION = ["f1_j2", "f2_j2", "f3_j2"]
+DISTAL = ["f1_j3", "f2_j3", "f3_j3"]
 
 
 def graspmap_trial(exe, scene, beta):
@@ -129,7 +133,7 @@ def add_shapes(mujoco, body, shapes, friction):
         g.friction = [friction, 0.005, 0.0001]
 
 
-def build_model(dt, scene="large_diameter"):
+def build_model(dt, scene="large_diameter", weld_timeconst=None):
     """The Barrett hand from its URDF, welded to a mocap body, over the scene's object (a free
     body named "object", frame = its URDF link frame = graspmap's object frame) and fixtures
     (static), all read from the scene JSON and the URDFs it names."""
@@ -184,6 +188,11 @@ def build_model(dt, scene="large_diameter"):
     weld.name1 = "base"
     weld.name2 = "target"
     weld.objtype = mujoco.mjtObj.mjOBJ_BODY
+    if weld_timeconst is not None:
+        # MuJoCo's default weld (time constant 20 ms) lets the hand lag the mocap body by
+        # 10 mm at 0.15 m/s and overshoot when it stops; 4 ms (2 x 2 ms, the floor MuJoCo
+        # applies at the coarsest timestep here) follows within about 1 mm.
+        weld.solref = [weld_timeconst, 1.0]
     for j in FLEXION:
         a = spec.add_actuator()
         a.name = j
@@ -192,6 +201,17 @@ def build_model(dt, scene="large_diameter"):
         a.set_to_velocity(kv=2.0)
         a.forcelimited = True
         a.forcerange = [-1.5, 1.5]
+    for j in DISTAL:
+        # The TorqueSwitch (hands/barrett/hand.json "clutches"): once a proximal link is
+        # blocked its distal joint closes on alone, 1.0 rad/s at up to 0.8 N·m. Idle (zero
+        # force range) until then; the URDF mimic (an equality) couples it before.
+        a = spec.add_actuator()
+        a.name = j
+        a.target = j
+        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        a.set_to_velocity(kv=2.0)
+        a.forcelimited = True
+        a.forcerange = [-0.8, 0.8]
     a = spec.add_actuator()
     a.name = "spread"
     a.target = "f1_j1"
@@ -201,7 +221,7 @@ def build_model(dt, scene="large_diameter"):
 
 
 def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=None,
-                 targets=None):
+                 targets=None, clutch=True):
     """Approach at 0.15 m/s through graspmap's waypoints (start ... close) with the hand in its
     preshape, then close the three flexion joints until they stall or 3 s pass."""
     import mujoco
@@ -245,17 +265,22 @@ def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=
     obj_at_close = d.xpos[obj_id].copy()
     qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
     still, t = 0.0, 0.0
+    # With targets (--converge): graspmap's own closing, TorqueSwitch included; without (the
+    # timing comparison): all three proximal joints until they all stall.
+    closing = Closing(m, d, targets, clutch) if targets is not None else None
     while t < 3.0:
-        for a, qa, j in zip(ids, qadr, FLEXION):
-            # A finger that reaches its preshape's closing target stops there (as graspmap's).
-            if targets and d.qpos[qa] >= targets.get(j, np.inf):
-                d.ctrl[a] = 0.0
         mujoco.mj_step(m, d)
         steps += 1
         t += dt
+        if closing is not None:
+            if closing.step_done():
+                break
+            continue
         still = still + dt if np.all(np.abs(d.qvel[dofs]) < 0.15) and t > 0.1 else 0.0
         if still >= 0.05:
             break
+    if closing is not None:
+        closing.restore()
     # Which real fingers touch the object at the end (fixed links are fused into their parents:
     # f1_* / f2_* / f3_* are the fingers, anything else of the hand is the palm).
     fingers = set()
@@ -272,7 +297,66 @@ def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=
             float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)))
 
 
-def mujoco_traced_trial(m, trial, targets):
+class Closing:
+    """graspmap's closing of the Barrett hand (SPEC §3 step 6, src/sim/close.rs): each proximal
+    joint closes at 1.5 rad/s with a 1.5 N·m stall torque until it reaches its target or stalls
+    (less than 0.15 rad/s of progress over 0.05 s, after 0.1 s); a stalled proximal joint is held
+    there (the worm drive) and its distal joint, released from the 1/3 coupling, closes on
+    alone until it stalls or reaches its limit. Done when every drive is."""
+
+    def __init__(self, m, d, targets, clutch=True):
+        import mujoco
+        jid = lambda j: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        aid = lambda j: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j)
+        self.m, self.d = m, d
+        self.eq = {m.eq_obj1id[i]: i for i in range(m.neq) if m.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT}
+        self.drives = []
+        for j, dj in zip(FLEXION, DISTAL):
+            self.drives.append({"a": aid(j), "q": m.jnt_qposadr[jid(j)], "target": targets.get(j, np.inf),
+                                "distal": dj if clutch else None, "done": False, "t0": d.time,
+                                "anchor": None})
+            d.ctrl[aid(j)] = 1.5
+            d.ctrl[aid(dj)] = 0.0
+        self.jid, self.aid = jid, aid
+        self.ranges = m.jnt_range.copy()
+
+    def restore(self):
+        """Un-pin the joint ranges the breakaways pinned: the model is reused for the next trial."""
+        self.m.jnt_range[:] = self.ranges
+
+    def step_done(self):
+        d, m = self.d, self.m
+        new = []
+        for dr in self.drives:
+            if dr["done"]:
+                continue
+            q = d.qpos[dr["q"]]
+            if q >= dr["target"] - 2e-3:
+                dr["done"] = True
+                d.ctrl[dr["a"]] = 0.0
+                continue
+            if dr["anchor"] is None or abs(q - dr["anchor"][1]) > 0.15 * 0.05 or d.time - dr["t0"] < 0.1:
+                dr["anchor"] = (d.time, q)
+            if d.time - dr["anchor"][0] >= 0.05:
+                dr["done"] = True
+                d.ctrl[dr["a"]] = 0.0
+                if dr.get("distal"):
+                    new.append(dr)
+        for dr in new:
+            # Breakaway: the proximal joint holds (its range pinned at its angle, as graspmap
+            # pins its limits), the distal closes on alone.
+            jp = self.jid(FLEXION[DISTAL.index(dr["distal"])])
+            m.jnt_range[jp] = [d.qpos[dr["q"]], d.qpos[dr["q"]]]
+            jd = self.jid(dr["distal"])
+            d.eq_active[self.eq[jd]] = 0
+            ad = self.aid(dr["distal"])
+            d.ctrl[ad] = 1.0
+            self.drives.append({"a": ad, "q": m.jnt_qposadr[jd], "target": m.jnt_range[jd][1],
+                                "distal": None, "done": False, "t0": d.time, "anchor": None})
+        return all(dr["done"] for dr in self.drives)
+
+
+def mujoco_traced_trial(m, trial, targets, clutch=True):
     """The same closing under graspmap's own wrist motion: the mocap body follows the wrist
     pose graspmap recorded (`run --json` trace, interpolated), so approach, replans and the
     arm's compliance are graspmap's and only the fingers and the object are MuJoCo's; the
@@ -308,22 +392,29 @@ def mujoco_traced_trial(m, trial, targets):
     ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in FLEXION]
     dofs = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
     qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
-    dt, t, still, obj_at_close, closing = m.opt.timestep, 0.0, 0.0, None, False
+    dt, t, obj_at_close, closing = m.opt.timestep, 0.0, None, None
+    fdof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     while t < t_close + 3.0:
-        d.mocap_pos[0], d.mocap_quat[0] = wrist(t)
-        if not closing and t >= t_close:
-            closing, obj_at_close = True, d.xpos[obj_id].copy()
-            d.ctrl[ids] = 1.5
-        if closing:
-            for a, qa, j in zip(ids, qadr, FLEXION):
-                if d.qpos[qa] >= targets.get(j, np.inf):
-                    d.ctrl[a] = 0.0
+        # The hand base replays graspmap's wrist exactly (pose and velocity set every step,
+        # the mocap weld kept on it): graspmap's trace already holds the arm's compliance, and
+        # MuJoCo's default weld lags 10 mm at 0.15 m/s.
+        (pa, qa), (pb, qb) = wrist(t), wrist(t + dt)
+        d.mocap_pos[0], d.mocap_quat[0] = pa, qa
+        d.qpos[free:free + 3], d.qpos[free + 3:free + 7] = pa, qa
+        dq = np.zeros(4)
+        mujoco.mju_mulQuat(dq, qb, np.array([qa[0], -qa[1], -qa[2], -qa[3]]))
+        w_world = np.zeros(3)
+        mujoco.mju_quat2Vel(w_world, dq, dt)
+        d.qvel[fdof:fdof + 3] = (pb - pa) / dt
+        d.qvel[fdof + 3:fdof + 6] = rotate(np.array([qa[0], -qa[1], -qa[2], -qa[3]]), w_world)
+        if closing is None and t >= t_close:
+            closing, obj_at_close = Closing(m, d, targets, clutch), d.xpos[obj_id].copy()
         mujoco.mj_step(m, d)
         t += dt
-        if closing:
-            still = still + dt if np.all(np.abs(d.qvel[dofs]) < 0.15) and t > t_close + 0.1 else 0.0
-            if still >= 0.05:
-                break
+        if closing is not None and closing.step_done():
+            break
+    if closing is not None:
+        closing.restore()
     fingers = sorted(f["finger"] for f in contact_set(m, d)["fingers"])
     return ("+".join(fingers) or "-", bool(np.all(np.isfinite(d.qpos))), contact_set(m, d),
             float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)))
@@ -421,6 +512,18 @@ def graspmap_converge(exe, scenes):
     return rows
 
 
+def verdict(runs):
+    """graspmap's criterion over one trial's settings: the same class (fingers on the object,
+    VF counts) at each and VF errors within 3 mm / 5 degrees; a trial that touches at no setting
+    keeps its class (as in graspmap's study). Returns (converged, spread mm, spread deg)."""
+    cls = [f"{f} {v[0]}/{v[1]}" if v else f for f, v, _ in runs]
+    errs = [(v[2], v[3]) for _, v, _ in runs if v]
+    full = len(errs) == len(runs)
+    ps = max(e[0] for e in errs) - min(e[0] for e in errs) if full else None
+    os_ = max(e[1] for e in errs) - min(e[1] for e in errs) if full else None
+    return len(set(cls)) == 1 and (not errs or (full and ps < 3.0 and os_ < 5.0)), ps, os_
+
+
 def converge(a):
     """Is a trial's grasp the same when MuJoCo's timestep is halved? The criterion of
     graspmap's convergence study (docs/convergence.md) on every Barrett trial of the default
@@ -437,8 +540,9 @@ def converge(a):
     g_rows = graspmap_converge(a.graspmap, a.scenes)
     preshapes = json.load(open(os.path.join(REPO, "hands/barrett/preshapes.json")))["preshapes"]
     n_m = n_g = n_both = n = 0
+    grasped = []
     for scene in a.scenes:
-        models = [build_model(dt, scene) for dt in a.converge_dt]
+        models = [build_model(dt, scene, weld_timeconst=0.004) for dt in a.converge_dt]
         human = json.loads(subprocess.run(
             [a.graspmap, "run", "--scene", f"scenes/{scene}.json", "--hand", "human", "--json"],
             cwd=REPO, check=True, capture_output=True, text=True).stdout)["contact_set"]
@@ -449,27 +553,28 @@ def converge(a):
             runs = []
             for m in models:
                 if a.traced:
-                    fingers, finite, cs, moved = mujoco_traced_trial(m, t, targets)
+                    fingers, finite, cs, moved = mujoco_traced_trial(m, t, targets,
+                                                                     not a.coupled)
                 else:
                     _, fingers, finite, cs, moved = mujoco_trial(
                         m, None, None, True, waypoints=wps,
-                        preshape=t["execution"]["preshape_joints"], targets=targets)
+                        preshape=t["execution"]["preshape_joints"], targets=targets,
+                        clutch=not a.coupled)
                 v = vf_score(a.graspmap, cs, human) if finite and cs["fingers"] else None
                 runs.append((fingers if finite else "NON-FINITE", v, moved))
             cls = [f"{f} {v[0]}/{v[1]}" if v else f for f, v, _ in runs]
-            errs = [(v[2], v[3]) for _, v, _ in runs if v]
-            full = len(errs) == len(runs)
-            ps = max(e[0] for e in errs) - min(e[0] for e in errs) if full else None
-            os_ = max(e[1] for e in errs) - min(e[1] for e in errs) if full else None
+            conv, ps, os_ = verdict(runs)
             same = len(set(cls)) == 1
-            # A trial that touches at no setting keeps its class (as in graspmap's study).
-            conv = same and (not errs or (full and ps < 3.0 and os_ < 5.0))
             cond = "none" if b is None else f"rho50mm_beta{b}deg"
             g_cls, g_ps, g_os, g_conv = g_rows[f"barrett/{scene}/{cond}/r0"]
             n += 1
             n_m += conv
             n_g += g_conv
             n_both += conv and g_conv
+            # Trials both engines grasp (a finger on the object at every setting): the ones
+            # where the criterion says something about the contact physics.
+            if all(v for _, v, _ in runs) and "-" not in g_cls:
+                grasped.append((conv, g_conv, verdict(runs[1:])[0] if len(runs) > 2 else conv))
             name = f"{scene} " + ("perfect data" if b is None else f"5 cm / {b}°")
             cl = cls[0] + " at all" if same else " · ".join(cls)
             er = " · ".join(f"{v[2]:.1f} / {v[3]:.1f}" if v else "-" for _, v, _ in runs)
@@ -480,6 +585,9 @@ def converge(a):
             print(f"| {name} | {cl} | {er} | {sp} | {mv} | {'yes' if conv else 'no'} | {gcl} "
                   f"| {gsp} | {'yes' if g_conv else 'no'} |", flush=True)
     print(f"converged: MuJoCo {n_m} of {n}, graspmap {n_g} of {n}, both {n_both}")
+    print(f"of the {len(grasped)} trials both engines grasp at every setting: MuJoCo "
+          f"{sum(g[0] for g in grasped)} converge ({sum(g[2] for g in grasped)} over its finer "
+          f"{len(a.converge_dt) - 1} timesteps only), graspmap {sum(g[1] for g in grasped)}")
 
 
 def main():
@@ -499,6 +607,9 @@ def main():
                     help="with --converge: MuJoCo's wrist follows graspmap's recorded wrist "
                          "motion (approach, replans, the arm's compliance) instead of a straight "
                          "move through graspmap's waypoints")
+    ap.add_argument("--coupled", action="store_true",
+                    help="with --converge: no TorqueSwitch, each distal joint stays coupled 1/3 "
+                         "to its proximal one (the URDF mimic) throughout")
     ap.add_argument("--scenes", nargs="*", default=["large_diameter", "small_diameter",
                     "abducted_thumb", "pinch", "power_sphere", "precision_disc"])
     a = ap.parse_args()
