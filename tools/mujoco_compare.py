@@ -51,6 +51,7 @@ BETAS = [None, 0, 60, 120, 180, 240, 300]
 BASE_T_PALM_Z = 0.0805  # hands/barrett/barrett.urdf: palm frame 80.5 mm above the base
 FLEXION = ["f1_j2", "f2_j2", "f3_j2"]
 DISTAL = ["f1_j3", "f2_j3", "f3_j3"]
+DISTAL_TORQUE = 0.8  # hands/barrett/hand.json: clutches[].follower_torque_nm
 
 
 def graspmap_trial(exe, scene, beta):
@@ -133,7 +134,7 @@ def add_shapes(mujoco, body, shapes, friction):
         g.friction = [friction, 0.005, 0.0001]
 
 
-def build_model(dt, scene="large_diameter", weld_timeconst=None):
+def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=False):
     """The Barrett hand from its URDF, welded to a mocap body, over the scene's object (a free
     body named "object", frame = its URDF link frame = graspmap's object frame) and fixtures
     (static), all read from the scene JSON and the URDFs it names."""
@@ -157,6 +158,11 @@ def build_model(dt, scene="large_diameter", weld_timeconst=None):
     # velocity control): with the default Euler the fingers' kv = 2 servo is unstable at
     # 4.17 ms (measured: no finger reached the can in 6 of 7 trials, none stalled in 3 s).
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    if grasp_options:
+        # MuJoCo's advice for grasping: elliptic friction cones and a high impedance ratio
+        # (less slip under a squeeze).
+        spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+        spec.option.impratio = 10.0
     # The arm carries the hand's weight (graspmap's arm holds it with a 5000 N/m coupling).
     for b in spec.bodies:
         b.gravcomp = 1.0
@@ -193,31 +199,31 @@ def build_model(dt, scene="large_diameter", weld_timeconst=None):
         # 10 mm at 0.15 m/s and overshoot when it stops; 4 ms (2 x 2 ms, the floor MuJoCo
         # applies at the coarsest timestep here) follows within about 1 mm.
         weld.solref = [weld_timeconst, 1.0]
-    for j in FLEXION:
+    def velocity_servo(joint, torque):
         a = spec.add_actuator()
-        a.name = j
-        a.target = j
+        a.name = joint
+        a.target = joint
         a.trntype = mujoco.mjtTrn.mjTRN_JOINT
         a.set_to_velocity(kv=2.0)
         a.forcelimited = True
-        a.forcerange = [-1.5, 1.5]
+        a.forcerange = [-torque, torque]
+
+    for j in FLEXION:
+        velocity_servo(j, 1.5)
     for j in DISTAL:
         # The TorqueSwitch (hands/barrett/hand.json "clutches"): once a proximal link is
-        # blocked its distal joint closes on alone, 1.0 rad/s at up to 0.8 N·m. Idle (zero
-        # force range) until then; the URDF mimic (an equality) couples it before.
-        a = spec.add_actuator()
-        a.name = j
-        a.target = j
-        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        a.set_to_velocity(kv=2.0)
-        a.forcelimited = True
-        a.forcerange = [-0.8, 0.8]
+        # blocked its distal joint closes on alone, 1.0 rad/s at up to 0.8 N·m. Inert (a zero
+        # force range) until `Closing` releases it; the URDF mimic (an equality) couples it before.
+        velocity_servo(j, DISTAL_TORQUE)
     a = spec.add_actuator()
     a.name = "spread"
     a.target = "f1_j1"
     a.trntype = mujoco.mjtTrn.mjTRN_JOINT
     a.set_to_position(kp=20.0, kv=0.5)
-    return spec.compile()
+    m = spec.compile()
+    for j in DISTAL:  # a zero range does not compile; set after
+        m.actuator_forcerange[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j)] = [0.0, 0.0]
+    return m
 
 
 def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=None,
@@ -319,10 +325,13 @@ class Closing:
             d.ctrl[aid(dj)] = 0.0
         self.jid, self.aid = jid, aid
         self.ranges = m.jnt_range.copy()
+        self.forceranges = m.actuator_forcerange.copy()
 
     def restore(self):
-        """Un-pin the joint ranges the breakaways pinned: the model is reused for the next trial."""
+        """Undo what the breakaways changed in the model (pinned joint ranges, released distal
+        drives): it is reused for the next trial."""
         self.m.jnt_range[:] = self.ranges
+        self.m.actuator_forcerange[:] = self.forceranges
 
     def step_done(self):
         d, m = self.d, self.m
@@ -350,6 +359,7 @@ class Closing:
             jd = self.jid(dr["distal"])
             d.eq_active[self.eq[jd]] = 0
             ad = self.aid(dr["distal"])
+            m.actuator_forcerange[ad] = [-DISTAL_TORQUE, DISTAL_TORQUE]
             d.ctrl[ad] = 1.0
             self.drives.append({"a": ad, "q": m.jnt_qposadr[jd], "target": m.jnt_range[jd][1],
                                 "distal": None, "done": False, "t0": d.time, "anchor": None})
@@ -542,7 +552,8 @@ def converge(a):
     n_m = n_g = n_both = n = 0
     grasped = []
     for scene in a.scenes:
-        models = [build_model(dt, scene, weld_timeconst=0.004) for dt in a.converge_dt]
+        models = [build_model(dt, scene, weld_timeconst=0.004, grasp_options=a.elliptic)
+                  for dt in a.converge_dt]
         human = json.loads(subprocess.run(
             [a.graspmap, "run", "--scene", f"scenes/{scene}.json", "--hand", "human", "--json"],
             cwd=REPO, check=True, capture_output=True, text=True).stdout)["contact_set"]
@@ -610,6 +621,9 @@ def main():
     ap.add_argument("--coupled", action="store_true",
                     help="with --converge: no TorqueSwitch, each distal joint stays coupled 1/3 "
                          "to its proximal one (the URDF mimic) throughout")
+    ap.add_argument("--elliptic", action="store_true",
+                    help="with --converge: elliptic friction cones and impratio 10 (MuJoCo's "
+                         "advice for grasping) instead of its defaults")
     ap.add_argument("--scenes", nargs="*", default=["large_diameter", "small_diameter",
                     "abducted_thumb", "pinch", "power_sphere", "precision_disc"])
     a = ap.parse_args()
