@@ -226,6 +226,20 @@ def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=F
     return m
 
 
+def set_preshape(m, d, joints):
+    """Start the hand in graspmap's preshape (`execution.preshape_joints`), the URDF's mimics
+    (equalities in MuJoCo) satisfied: f2's spread follows f1's, each distal joint a third of
+    its proximal one; the spread servo holds it."""
+    import mujoco
+    spread = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "spread")
+    for name, q in joints:
+        mimics = {"f1_j1": [("f2_j1", 1.0)]}.get(name, [(name[:3] + "j3", 0.333333)])
+        for jn, k in [(name, 1.0)] + mimics:
+            d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn)]] = k * q
+        if name == "f1_j1":
+            d.ctrl[spread] = q
+
+
 def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=None,
                  targets=None, clutch=True):
     """Approach at 0.15 m/s through graspmap's waypoints (start ... close) with the hand in its
@@ -242,15 +256,7 @@ def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=
     free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     d.qpos[free:free + 3] = p0
     d.qpos[free + 3:free + 7] = q0
-    spread = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "spread")
-    for name, q in (preshape or []):
-        # The URDF's mimics (equalities in MuJoCo): f2's spread follows f1's, each distal joint
-        # a third of its proximal one.
-        mimics = {"f1_j1": [("f2_j1", 1.0)]}.get(name, [(name[:3] + "j3", 0.333333)])
-        for jn, k in [(name, 1.0)] + mimics:
-            d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn)]] = k * q
-        if name == "f1_j1":
-            d.ctrl[spread] = q
+    set_preshape(m, d, preshape or [])
     d.mocap_pos[0] = p0
     d.mocap_quat[0] = q0
     mujoco.mj_forward(m, d)
@@ -367,10 +373,10 @@ class Closing:
 
 
 def mujoco_traced_trial(m, trial, targets, clutch=True):
-    """The same closing under graspmap's own wrist motion: the mocap body follows the wrist
-    pose graspmap recorded (`run --json` trace, interpolated), so approach, replans and the
-    arm's compliance are graspmap's and only the fingers and the object are MuJoCo's; the
-    fingers start closing when graspmap's did and stop on MuJoCo's own stall."""
+    """The same trial under graspmap's own wrist motion: the hand base replays the wrist pose
+    graspmap recorded (`run --json` trace, interpolated), so approach, replans and the arm's
+    compliance are graspmap's and only the fingers and the object are MuJoCo's; the fingers
+    start closing when graspmap's did and close as graspmap's do (`Closing`)."""
     import mujoco
     d = mujoco.MjData(m)
     obj_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
@@ -389,19 +395,10 @@ def mujoco_traced_trial(m, trial, targets, clutch=True):
     free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     d.qpos[free:free + 3] = p0
     d.qpos[free + 3:free + 7] = q0
-    spread = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "spread")
-    for name, q in trial["execution"]["preshape_joints"]:
-        mimics = {"f1_j1": [("f2_j1", 1.0)]}.get(name, [(name[:3] + "j3", 0.333333)])
-        for jn, k in [(name, 1.0)] + mimics:
-            d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn)]] = k * q
-        if name == "f1_j1":
-            d.ctrl[spread] = q
+    set_preshape(m, d, trial["execution"]["preshape_joints"])
     d.mocap_pos[0], d.mocap_quat[0] = p0, q0
     mujoco.mj_forward(m, d)
     t_close = {w["kind"]: w for w in trial["execution"]["waypoints"]}["close"]["t"]
-    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in FLEXION]
-    dofs = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
-    qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
     dt, t, obj_at_close, closing = m.opt.timestep, 0.0, None, None
     fdof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     while t < t_close + 3.0:
