@@ -5,11 +5,12 @@ perfect data and the six 5 cm object-position errors, no hold test.
 
 Both engines run the same phases: the hand starts where graspmap's controller starts it (the
 "start" waypoint of `graspmap run --json`), moves along the approach vector to where graspmap
-began closing (the "close" waypoint; graspmap stops there on a palm touch), then closes the three
-proximal flexion joints at 1.5 rad/s with a 1.5 N·m stall torque until they stall
-(|q̇| < 0.15 rad/s for 0.05 s) or 3 s pass. MuJoCo loads the URDF itself (its mimic joints
-become equality constraints); the hand floats on a free joint welded to a mocap body, the
-MuJoCo way of carrying a hand on an arm.
+began closing (the "close" waypoint; graspmap stops there on a palm touch), then closes as
+graspmap does (`Closing`: the Wrap preshape's three proximal joints at 1.5 rad/s with a 1.5 N·m
+stall torque, each until it stalls — less than 0.15 rad/s of progress over 0.05 s — then the
+TorqueSwitch) or 5 s pass. MuJoCo loads the URDF itself (its mimic joints become equality
+constraints); the hand floats on a free joint welded to a mocap body, the MuJoCo way of
+carrying a hand on an arm.
 
     python3 -m pip install mujoco          # only this script needs it
     python3 tools/mujoco_compare.py [--graspmap target/release/graspmap] [--dt 0.0041667 ...]
@@ -21,18 +22,18 @@ reference and process start included, as a user would run it). docs/performance.
 table measured on the 2-core machine. The scene (object, fixtures, their friction) is read
 from scenes/ and objects/; MuJoCo combines two frictions by their maximum, Rapier by their mean.
 
-    python3 tools/mujoco_compare.py --converge [--traced] [--scenes large_diameter ...]
+    python3 tools/mujoco_compare.py --converge [--traced] [--hand karlsruhe] [--scenes ...]
 
-applies the criterion of `graspmap converge` to MuJoCo instead: every Barrett trial of the
-default sweep (no hold test) at 2, 1, 0.5 and 0.25 ms (`--converge-dt`), its contacts at the
-end of closing scored by `graspmap vf` against graspmap's human reference, a trial converged
-when the fingers on the object and the VF counts are the same at every timestep and the VF
-errors stay within 3 mm / 5 degrees; graspmap's own study of the same trials beside it. The
-hand starts in graspmap's preshape and moves straight through graspmap's waypoints on a stiff
-weld, or with `--traced` replays the wrist motion graspmap recorded (pose and velocity set
-every step: approach, replans and the arm's compliance are graspmap's), and closes as graspmap
-does (per finger to its preshape's target or a stall, then the TorqueSwitch: the distal joint
-closes on alone; `--coupled` keeps the URDF's 1/3 coupling instead).
+applies the criterion of `graspmap converge` to MuJoCo instead: every trial of the hand
+(hands/NAME/: URDF, hand.json, preshapes.json) in the default sweep (no hold test) at 2, 1,
+0.5 and 0.25 ms (`--converge-dt`), its contacts at the end of closing scored by `graspmap vf`
+against graspmap's human reference, a trial converged when the fingers on the object and the
+VF counts are the same at every timestep and the VF errors stay within 3 mm / 5 degrees;
+graspmap's own study of the same trials beside it. The hand starts in graspmap's preshape
+and moves straight through graspmap's waypoints on a stiff weld, or with `--traced` replays
+the wrist motion graspmap recorded (pose and velocity set every step: approach, replans and
+the arm's compliance are graspmap's), and closes as graspmap does (`Closing`; `--coupled`
+keeps the Barrett's 1/3 distal coupling throughout instead of its TorqueSwitch).
 docs/convergence.md has the table.
 """
 import argparse
@@ -48,28 +49,17 @@ import numpy as np
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BETAS = [None, 0, 60, 120, 180, 240, 300]
-BASE_T_PALM_Z = 0.0805  # hands/barrett/barrett.urdf: palm frame 80.5 mm above the base
-FLEXION = ["f1_j2", "f2_j2", "f3_j2"]
-DISTAL = ["f1_j3", "f2_j3", "f3_j3"]
-DISTAL_TORQUE = 0.8  # hands/barrett/hand.json: clutches[].follower_torque_nm
+CLOSE_TIMEOUT_S = 5.0  # graspmap's close_timeout_s
 
 
-def graspmap_trial(exe, scene, beta):
+def graspmap_trial(exe, scene, beta, hand="barrett"):
     """graspmap's own trial for one condition (`run --json`, no hold test): its waypoints,
-    preshape and the object's true pose, which MuJoCo's trial reuses."""
-    args = [exe, "run", "--scene", f"scenes/{scene}.json", "--hand", "barrett",
-            "--no-hold", "--json"]
+    preshape, trace and the object's true pose, which MuJoCo's trial reuses."""
+    args = [exe, "run", "--scene", f"scenes/{scene}.json", "--hand", hand, "--no-hold", "--json"]
     if beta is not None:
         args += ["--object-error", f"5cm@{beta}deg"]
     return json.loads(subprocess.run(args, cwd=REPO, check=True, capture_output=True,
                                      text=True).stdout)
-
-
-def graspmap_plan(exe, beta):
-    """Start pose and closing point of graspmap's own Large Diameter trial."""
-    t = graspmap_trial(exe, "large_diameter", beta)
-    wp = {w["kind"]: w for w in t["execution"]["waypoints"]}
-    return wp["start"], wp.get("close", wp["start"])
 
 
 def quat_wxyz(xyzw):
@@ -134,22 +124,65 @@ def add_shapes(mujoco, body, shapes, friction):
         g.friction = [friction, 0.005, 0.0001]
 
 
-def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=False):
-    """The Barrett hand from its URDF, welded to a mocap body, over the scene's object (a free
-    body named "object", frame = its URDF link frame = graspmap's object frame) and fixtures
-    (static), all read from the scene JSON and the URDFs it names."""
+class Hand:
+    """A hand folder (hands/NAME/: the URDF, hand.json, preshapes.json) as the replica needs it:
+    actuated joints and their limits, the URDF's mimics, gains, clutches, which link belongs to
+    which real finger."""
+
+    def __init__(self, name):
+        import xml.etree.ElementTree as ET
+        folder = os.path.join(REPO, "hands", name)
+        self.name = name
+        self.json = json.load(open(os.path.join(folder, "hand.json")))
+        self.urdf = os.path.join(folder, self.json["urdf"])
+        self.preshapes = json.load(open(os.path.join(folder, "preshapes.json")))["preshapes"]
+        root = ET.parse(self.urdf).getroot()
+        self.robot = root.get("name")
+        self.limits, self.mimics, children = {}, {}, set()
+        for j in root.findall("joint"):
+            children.add(j.find("child").get("link"))
+            lim = j.find("limit")
+            if lim is not None:
+                self.limits[j.get("name")] = {k: float(lim.get(k, "0"))
+                                              for k in ("lower", "upper", "effort", "velocity")}
+            mim = j.find("mimic")
+            if mim is not None:
+                self.mimics[j.get("name")] = (mim.get("joint"), float(mim.get("multiplier", "1")),
+                                              float(mim.get("offset", "0")))
+        self.root = next(link.get("name") for link in root.findall("link")
+                         if link.get("name") not in children)
+        self.actuated = [j for j in self.limits if j not in self.mimics]
+        self.clutches = self.json.get("clutches", [])
+        self.finger_of = {link: f for f, links in self.json["fingers"].items() for link in links}
+
+    def gain(self, joint, key):
+        return self.json.get("joint_gains", {}).get(joint, {}).get(key, self.json["gains"][key])
+
+    def finger(self, body):
+        """The real finger of a MuJoCo body (fixed links are fused into their parents)."""
+        return self.finger_of.get(body, "palm")
+
+
+def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=False,
+                hand=None):
+    """The hand from its URDF, welded to a mocap body, over the scene's object (a free body
+    named "object", frame = its URDF link frame = graspmap's object frame) and fixtures
+    (static), all read from the scene JSON and the URDFs it names. Every actuated joint has a
+    position servo with the hand's hold gains (hand.json), which `Closing` turns into the
+    closing synergy's velocity drive; each clutch follower a velocity drive, inert until its
+    breakaway."""
     import mujoco
-    urdf = open(os.path.join(REPO, "hands/barrett/barrett.urdf")).read()
-    # A floating base: a carrier root (fused into the world) and a free joint to the base.
-    urdf = urdf.replace(
-        '<robot name="barrett_bh8_280">',
-        '<robot name="barrett_bh8_280"><link name="carrier"/>'
-        '<joint name="carrier_joint" type="floating"><parent link="carrier"/>'
-        '<child link="base"/></joint>', 1)
+    import re
+    hand = hand or Hand("barrett")
+    urdf = open(hand.urdf).read()
+    # A floating base: a carrier root (fused into the world) and a free joint to the hand's root.
+    urdf = re.sub(r"(<robot[^>]*>)", r'\1<link name="carrier"/><joint name="carrier_joint" '
+                  r'type="floating"><parent link="carrier"/><child link="' + hand.root +
+                  r'"/></joint>', urdf, count=1)
     # Primitives only (no mesh paths), so the edited copy can live outside the hand folder:
     # nothing is ever written among the inputs.
     with tempfile.TemporaryDirectory() as d:
-        path = os.path.join(d, "barrett.urdf")
+        path = os.path.join(d, "hand.urdf")
         with open(path, "w") as f:
             f.write(urdf)
         spec = mujoco.MjSpec.from_file(path)
@@ -191,7 +224,7 @@ def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=F
     target.mocap = True
     weld = spec.add_equality()
     weld.type = mujoco.mjtEq.mjEQ_WELD
-    weld.name1 = "base"
+    weld.name1 = hand.root
     weld.name2 = "target"
     weld.objtype = mujoco.mjtObj.mjOBJ_BODY
     if weld_timeconst is not None:
@@ -199,64 +232,73 @@ def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=F
         # 10 mm at 0.15 m/s and overshoot when it stops; 4 ms (2 x 2 ms, the floor MuJoCo
         # applies at the coarsest timestep here) follows within about 1 mm.
         weld.solref = [weld_timeconst, 1.0]
-    def velocity_servo(joint, torque):
+    for j in hand.actuated:
         a = spec.add_actuator()
-        a.name = joint
-        a.target = joint
+        a.name = j
+        a.target = j
         a.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        a.set_to_velocity(kv=2.0)
+        a.set_to_position(kp=hand.gain(j, "hold_stiffness"), kv=hand.gain(j, "hold_damping"))
         a.forcelimited = True
-        a.forcerange = [-torque, torque]
-
-    for j in FLEXION:
-        velocity_servo(j, 1.5)
-    for j in DISTAL:
-        # The TorqueSwitch (hands/barrett/hand.json "clutches"): once a proximal link is
-        # blocked its distal joint closes on alone, 1.0 rad/s at up to 0.8 N·m. Inert (a zero
-        # force range) until `Closing` releases it; the URDF mimic (an equality) couples it before.
-        velocity_servo(j, DISTAL_TORQUE)
-    a = spec.add_actuator()
-    a.name = "spread"
-    a.target = "f1_j1"
-    a.trntype = mujoco.mjtTrn.mjTRN_JOINT
-    a.set_to_position(kp=20.0, kv=0.5)
+        eff = max(hand.limits[j]["effort"], 1e-3)
+        a.forcerange = [-eff, eff]
+    for c in hand.clutches:
+        # The TorqueSwitch (hand.json "clutches"): once its leader is blocked the follower
+        # closes on alone. Inert (a zero force range, set below) until `Closing` releases it;
+        # the URDF mimic (an equality) couples it before.
+        a = spec.add_actuator()
+        a.name = c["follower"]
+        a.target = c["follower"]
+        a.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        a.set_to_velocity(kv=hand.gain(c["follower"], "close_damping"))
+        a.forcelimited = True
+        a.forcerange = [-c["follower_torque_nm"], c["follower_torque_nm"]]
     m = spec.compile()
-    for j in DISTAL:  # a zero range does not compile; set after
-        m.actuator_forcerange[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j)] = [0.0, 0.0]
+    for c in hand.clutches:  # a zero range does not compile; set after
+        m.actuator_forcerange[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, c["follower"])] = 0.0
     return m
 
 
-def set_preshape(m, d, joints):
-    """Start the hand in graspmap's preshape (`execution.preshape_joints`), the URDF's mimics
-    (equalities in MuJoCo) satisfied: f2's spread follows f1's, each distal joint a third of
-    its proximal one; the spread servo holds it."""
+def set_preshape(m, d, hand, joints):
+    """Start the hand in graspmap's preshape (`execution.preshape_joints`), its URDF mimics
+    (equalities in MuJoCo) satisfied, every actuated joint's servo holding where it starts."""
     import mujoco
-    spread = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "spread")
+    qadr = lambda j: m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)]
     for name, q in joints:
-        mimics = {"f1_j1": [("f2_j1", 1.0)]}.get(name, [(name[:3] + "j3", 0.333333)])
-        for jn, k in [(name, 1.0)] + mimics:
-            d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn)]] = k * q
-        if name == "f1_j1":
-            d.ctrl[spread] = q
+        d.qpos[qadr(name)] = q
+    for j, (src, k, off) in hand.mimics.items():
+        d.qpos[qadr(j)] = k * d.qpos[qadr(src)] + off
+    for j in hand.actuated:
+        d.ctrl[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j)] = d.qpos[qadr(j)]
 
 
-def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=None,
-                 targets=None, clutch=True):
-    """Approach at 0.15 m/s through graspmap's waypoints (start ... close) with the hand in its
-    preshape, then close the three flexion joints until they stall or 3 s pass."""
+def palm_to_base(trial):
+    """The hand base in the palm frame, from graspmap's own trial: its "start" waypoint is a
+    palm pose, its trace holds the base (wrist) pose at the same instant."""
+    start = {w["kind"]: w for w in trial["execution"]["waypoints"]}["start"]
+    k = min(trial["trace"], key=lambda k: abs(k["joints"]["t"] - start["t"]))
+    q = quat_wxyz(start["orientation_xyzw"])
+    qc = np.array([q[0], -q[1], -q[2], -q[3]])
+    return rotate(qc, np.array(k["wrist"]) - np.array(start["position"]))
+
+
+def mujoco_trial(m, hand, trial, close_cmds, clutch=True):
+    """Approach at 0.15 m/s straight through graspmap's waypoints (start ... close) on the
+    mocap weld with the hand in its preshape, then close as graspmap does (`Closing`).
+    Returns (simulated s, fingers on the object, finite, contact set, object moved while
+    closing in m)."""
     import mujoco
     d = mujoco.MjData(m)
     obj_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
-    waypoints = waypoints or [start, close]
+    off = palm_to_base(trial)
     poses = []
-    for w in waypoints:
+    for w in trial["execution"]["waypoints"]:
         q = quat_wxyz(w["orientation_xyzw"])
-        poses.append((np.array(w["position"]) + rotate(q, np.array([0, 0, -BASE_T_PALM_Z])), q))
+        poses.append((np.array(w["position"]) + rotate(q, off), q))
     p0, q0 = poses[0]
     free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     d.qpos[free:free + 3] = p0
     d.qpos[free + 3:free + 7] = q0
-    set_preshape(m, d, preshape or [])
+    set_preshape(m, d, hand, trial["execution"]["preshape_joints"])
     d.mocap_pos[0] = p0
     d.mocap_quat[0] = q0
     mujoco.mj_forward(m, d)
@@ -270,109 +312,104 @@ def mujoco_trial(m, start, close, with_contacts=False, waypoints=None, preshape=
             d.mocap_quat[0] = qk / np.linalg.norm(qk)
             mujoco.mj_step(m, d)
             steps += 1
-    # Close until stall or 3 s.
-    ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in FLEXION]
-    dofs = [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
-    d.ctrl[ids] = 1.5
     obj_at_close = d.xpos[obj_id].copy()
-    qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in FLEXION]
-    still, t = 0.0, 0.0
-    # With targets (--converge): graspmap's own closing, TorqueSwitch included; without (the
-    # timing comparison): all three proximal joints until they all stall.
-    closing = Closing(m, d, targets, clutch) if targets is not None else None
-    while t < 3.0:
+    closing = Closing(m, d, hand, close_cmds, clutch)
+    t = 0.0
+    while t < CLOSE_TIMEOUT_S:
         mujoco.mj_step(m, d)
         steps += 1
         t += dt
-        if closing is not None:
-            if closing.step_done():
-                break
-            continue
-        still = still + dt if np.all(np.abs(d.qvel[dofs]) < 0.15) and t > 0.1 else 0.0
-        if still >= 0.05:
+        if closing.step_done():
             break
-    if closing is not None:
-        closing.restore()
-    # Which real fingers touch the object at the end (fixed links are fused into their parents:
-    # f1_* / f2_* / f3_* are the fingers, anything else of the hand is the palm).
-    fingers = set()
-    for i in range(d.ncon):
-        c = d.contact[i]
-        b = (m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])
-        if obj_id in b and 0 not in b:
-            other = m.body(b[1] if b[0] == obj_id else b[0]).name
-            fingers.add(other[:2] if other[:2] in ("f1", "f2", "f3") else "palm")
-    finite = bool(np.all(np.isfinite(d.qpos)))
-    if not with_contacts:
-        return steps * dt, "+".join(sorted(fingers)) or "-", finite
-    return (steps * dt, "+".join(sorted(fingers)) or "-", finite, contact_set(m, d),
+    closing.restore()
+    cs = contact_set(m, d, hand)
+    fingers = "+".join(sorted(f["finger"] for f in cs["fingers"])) or "-"
+    return (steps * dt, fingers, bool(np.all(np.isfinite(d.qpos))), cs,
             float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)))
 
 
 class Closing:
-    """graspmap's closing of the Barrett hand (SPEC §3 step 6, src/sim/close.rs): each proximal
-    joint closes at 1.5 rad/s with a 1.5 N·m stall torque until it reaches its target or stalls
-    (less than 0.15 rad/s of progress over 0.05 s, after 0.1 s); a stalled proximal joint is held
-    there (the worm drive) and its distal joint, released from the 1/3 coupling, closes on
-    alone until it stalls or reaches its limit. Done when every drive is."""
+    """graspmap's closing (SPEC §3 step 6, src/sim/close.rs) on the replica: each joint of the
+    preshape's closing synergy turns from its hold servo into a velocity drive (the command's
+    velocity and stall torque, or the URDF limit's; the hand's close damping) until it reaches
+    its target (then held there) or stalls (less than 0.15 rad/s of progress over 0.05 s, after
+    0.1 s; it then keeps pressing). A stalled clutch leader is pinned where it is, its motor
+    off, and its follower, released from the URDF mimic, closes on alone to its limit (the
+    Barrett TorqueSwitch). Done when every drive is. The model's actuator and joint-range
+    arrays it changes are put back by `restore`."""
 
-    def __init__(self, m, d, targets, clutch=True):
+    def __init__(self, m, d, hand, close_cmds, clutch=True):
         import mujoco
-        jid = lambda j: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)
-        aid = lambda j: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j)
-        self.m, self.d = m, d
+        self.m, self.d, self.hand, self.clutch = m, d, hand, clutch
+        self.jid = lambda j: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+        self.aid = lambda j: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, j)
         self.eq = {m.eq_obj1id[i]: i for i in range(m.neq) if m.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT}
-        self.drives = []
-        for j, dj in zip(FLEXION, DISTAL):
-            self.drives.append({"a": aid(j), "q": m.jnt_qposadr[jid(j)], "target": targets.get(j, np.inf),
-                                "distal": dj if clutch else None, "done": False, "t0": d.time,
-                                "anchor": None})
-            d.ctrl[aid(j)] = 1.5
-            d.ctrl[aid(dj)] = 0.0
-        self.jid, self.aid = jid, aid
-        self.ranges = m.jnt_range.copy()
-        self.forceranges = m.actuator_forcerange.copy()
+        self.saved = [(arr, arr.copy()) for arr in (m.actuator_gainprm, m.actuator_biasprm,
+                                                    m.actuator_forcerange, m.jnt_range)]
+        self.broken, self.drives = set(), []
+        for c in close_cmds:
+            j, lim = c["joint"], hand.limits[c["joint"]]
+            q = d.qpos[m.jnt_qposadr[self.jid(j)]]
+            sign = 1.0 if c["target"] >= q else -1.0
+            tq = c.get("stall_torque_nm", lim["effort"])
+            a = self.aid(j)
+            kv = hand.gain(j, "close_damping")
+            m.actuator_gainprm[a, 0] = kv
+            m.actuator_biasprm[a, :3] = [0.0, 0.0, -kv]
+            m.actuator_forcerange[a] = [-tq, tq]
+            d.ctrl[a] = sign * c.get("velocity", lim["velocity"])
+            self.add(j, a, c["target"], sign, tq)
+
+    def add(self, joint, actuator, target, sign, torque):
+        self.drives.append({"joint": joint, "a": actuator, "target": target, "sign": sign,
+                            "torque": torque, "q": self.m.jnt_qposadr[self.jid(joint)],
+                            "done": False, "t0": self.d.time, "anchor": None})
 
     def restore(self):
-        """Undo what the breakaways changed in the model (pinned joint ranges, released distal
-        drives): it is reused for the next trial."""
-        self.m.jnt_range[:] = self.ranges
-        self.m.actuator_forcerange[:] = self.forceranges
+        for arr, saved in self.saved:
+            arr[:] = saved
 
     def step_done(self):
-        d, m = self.d, self.m
-        new = []
+        d, m, hand = self.d, self.m, self.hand
+        stalled = []
         for dr in self.drives:
             if dr["done"]:
                 continue
             q = d.qpos[dr["q"]]
-            if q >= dr["target"] - 2e-3:
+            if (dr["target"] - q) * dr["sign"] < 2e-3:
+                # Reached: held at the target, as graspmap holds it.
                 dr["done"] = True
-                d.ctrl[dr["a"]] = 0.0
+                a, j = dr["a"], dr["joint"]
+                kp = max(hand.gain(j, "hold_stiffness"), 10.0 * dr["torque"])
+                kv = hand.gain(j, "close_damping")
+                m.actuator_gainprm[a, 0] = kp
+                m.actuator_biasprm[a, :3] = [0.0, -kp, -kv]
+                d.ctrl[a] = dr["target"]
                 continue
             if dr["anchor"] is None or abs(q - dr["anchor"][1]) > 0.15 * 0.05 or d.time - dr["t0"] < 0.1:
                 dr["anchor"] = (d.time, q)
             if d.time - dr["anchor"][0] >= 0.05:
                 dr["done"] = True
-                d.ctrl[dr["a"]] = 0.0
-                if dr.get("distal"):
-                    new.append(dr)
-        for dr in new:
-            # Breakaway: the proximal joint holds (its range pinned at its angle, as graspmap
-            # pins its limits), the distal closes on alone.
-            jp = self.jid(FLEXION[DISTAL.index(dr["distal"])])
-            m.jnt_range[jp] = [d.qpos[dr["q"]], d.qpos[dr["q"]]]
-            jd = self.jid(dr["distal"])
-            d.eq_active[self.eq[jd]] = 0
-            ad = self.aid(dr["distal"])
-            m.actuator_forcerange[ad] = [-DISTAL_TORQUE, DISTAL_TORQUE]
-            d.ctrl[ad] = 1.0
-            self.drives.append({"a": ad, "q": m.jnt_qposadr[jd], "target": m.jnt_range[jd][1],
-                                "distal": None, "done": False, "t0": d.time, "anchor": None})
+                stalled.append(dr)
+        for dr in stalled:
+            for c in hand.clutches if self.clutch else []:
+                if c["leader"] != dr["joint"] or c["leader"] in self.broken:
+                    continue
+                self.broken.add(c["leader"])
+                q = d.qpos[dr["q"]]
+                m.jnt_range[self.jid(c["leader"])] = [q, q]
+                m.actuator_forcerange[dr["a"]] = 0.0
+                jf = self.jid(c["follower"])
+                d.eq_active[self.eq[jf]] = 0
+                af = self.aid(c["follower"])
+                m.actuator_forcerange[af] = [-c["follower_torque_nm"], c["follower_torque_nm"]]
+                d.ctrl[af] = c["follower_velocity_rad_s"]
+                self.add(c["follower"], af, hand.limits[c["follower"]]["upper"], 1.0,
+                         c["follower_torque_nm"])
         return all(dr["done"] for dr in self.drives)
 
 
-def mujoco_traced_trial(m, trial, targets, clutch=True):
+def mujoco_traced_trial(m, hand, trial, close_cmds, clutch=True):
     """The same trial under graspmap's own wrist motion: the hand base replays the wrist pose
     graspmap recorded (`run --json` trace, interpolated), so approach, replans and the arm's
     compliance are graspmap's and only the fingers and the object are MuJoCo's; the fingers
@@ -393,15 +430,15 @@ def mujoco_traced_trial(m, trial, targets, clutch=True):
 
     p0, q0 = wrist(0.0)
     free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
+    fdof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     d.qpos[free:free + 3] = p0
     d.qpos[free + 3:free + 7] = q0
-    set_preshape(m, d, trial["execution"]["preshape_joints"])
+    set_preshape(m, d, hand, trial["execution"]["preshape_joints"])
     d.mocap_pos[0], d.mocap_quat[0] = p0, q0
     mujoco.mj_forward(m, d)
     t_close = {w["kind"]: w for w in trial["execution"]["waypoints"]}["close"]["t"]
     dt, t, obj_at_close, closing = m.opt.timestep, 0.0, None, None
-    fdof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
-    while t < t_close + 3.0:
+    while t < t_close + CLOSE_TIMEOUT_S:
         # The hand base replays graspmap's wrist exactly (pose and velocity set every step,
         # the mocap weld kept on it): graspmap's trace already holds the arm's compliance, and
         # MuJoCo's default weld lags 10 mm at 0.15 m/s.
@@ -415,19 +452,20 @@ def mujoco_traced_trial(m, trial, targets, clutch=True):
         d.qvel[fdof:fdof + 3] = (pb - pa) / dt
         d.qvel[fdof + 3:fdof + 6] = rotate(np.array([qa[0], -qa[1], -qa[2], -qa[3]]), w_world)
         if closing is None and t >= t_close:
-            closing, obj_at_close = Closing(m, d, targets, clutch), d.xpos[obj_id].copy()
+            closing, obj_at_close = Closing(m, d, hand, close_cmds, clutch), d.xpos[obj_id].copy()
         mujoco.mj_step(m, d)
         t += dt
         if closing is not None and closing.step_done():
             break
     if closing is not None:
         closing.restore()
-    fingers = sorted(f["finger"] for f in contact_set(m, d)["fingers"])
-    return ("+".join(fingers) or "-", bool(np.all(np.isfinite(d.qpos))), contact_set(m, d),
+    cs = contact_set(m, d, hand)
+    fingers = "+".join(sorted(f["finger"] for f in cs["fingers"])) or "-"
+    return (fingers, bool(np.all(np.isfinite(d.qpos))), cs,
             float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)))
 
 
-def contact_set(m, d):
+def contact_set(m, d, hand):
     """The hand's contacts on the object at this instant as graspmap's contact-set JSON
     (docs/contact-set.md): in the object's frame now, one patch per body — the midpoint of the
     farthest pair of its contact points, their mean normal (hand into object), summed normal
@@ -451,7 +489,7 @@ def contact_set(m, d):
         else:
             other = b1
         name = m.body(other).name
-        finger = name[:2] if name[:2] in ("f1", "f2", "f3") else "palm"
+        finger = hand.finger(name)
         per_body.setdefault((finger, name), []).append((r.T @ (c.pos - x), r.T @ n, f6[0]))
     fingers = {}
     for (finger, _), pts in sorted(per_body.items()):
@@ -497,9 +535,9 @@ def vf_score(exe, cs, human_cs):
     return c["robot_vfs"], c["human_vfs"], c["position_error_mm"], c["orientation_error_deg"]
 
 
-def graspmap_converge(exe, scenes):
+def graspmap_converge(exe, hand, scenes):
     """graspmap's convergence study of the same trials (no hold test, as here)."""
-    spec = {"version": 1, "name": "mujoco_converge", "hands": ["barrett"], "scenes": scenes,
+    spec = {"version": 1, "name": "mujoco_converge", "hands": [hand], "scenes": scenes,
             "include_no_error": True, "rho_m": [0.05], "directions": 6, "hold_test": False}
     with tempfile.TemporaryDirectory() as d:
         sp, js = os.path.join(d, "spec.json"), os.path.join(d, "study.json")
@@ -539,42 +577,38 @@ def converge(a):
     import mujoco
     dts = " · ".join(f"{dt * 1e3:g}" for dt in a.converge_dt)
     print(f"MuJoCo {mujoco.__version__} at {dts} ms; graspmap at its defaults, dt/2, dt/4 and "
-          "2x iterations; Barrett, no hold test")
+          f"2x iterations; {a.hand}, no hold test")
     print("| trial | MuJoCo: fingers on the object, robot / human VFs | MuJoCo: VF error mm / ° "
           "at each dt | MuJoCo: spread mm / ° | MuJoCo: object moved while closing, mm | MuJoCo "
           "converged | graspmap: class | graspmap: spread mm / ° | graspmap converged |")
     print("|---|---|---|---|---|---|---|---|---|")
-    g_rows = graspmap_converge(a.graspmap, a.scenes)
-    preshapes = json.load(open(os.path.join(REPO, "hands/barrett/preshapes.json")))["preshapes"]
+    hand = Hand(a.hand)
+    g_rows = graspmap_converge(a.graspmap, a.hand, a.scenes)
     n_m = n_g = n_both = n = 0
     grasped = []
     for scene in a.scenes:
-        models = [build_model(dt, scene, weld_timeconst=0.004, grasp_options=a.elliptic)
-                  for dt in a.converge_dt]
+        models = [build_model(dt, scene, weld_timeconst=0.004, grasp_options=a.elliptic,
+                              hand=hand) for dt in a.converge_dt]
         human = json.loads(subprocess.run(
             [a.graspmap, "run", "--scene", f"scenes/{scene}.json", "--hand", "human", "--json"],
             cwd=REPO, check=True, capture_output=True, text=True).stdout)["contact_set"]
         for b in BETAS:
-            t = graspmap_trial(a.graspmap, scene, b)
-            wps = t["execution"]["waypoints"]
-            targets = {c["joint"]: c["target"] for c in preshapes[t["execution"]["preshape"]]["close"]}
+            t = graspmap_trial(a.graspmap, scene, b, a.hand)
+            cmds = hand.preshapes[t["execution"]["preshape"]]["close"]
             runs = []
             for m in models:
                 if a.traced:
-                    fingers, finite, cs, moved = mujoco_traced_trial(m, t, targets,
+                    fingers, finite, cs, moved = mujoco_traced_trial(m, hand, t, cmds,
                                                                      not a.coupled)
                 else:
-                    _, fingers, finite, cs, moved = mujoco_trial(
-                        m, None, None, True, waypoints=wps,
-                        preshape=t["execution"]["preshape_joints"], targets=targets,
-                        clutch=not a.coupled)
+                    _, fingers, finite, cs, moved = mujoco_trial(m, hand, t, cmds, not a.coupled)
                 v = vf_score(a.graspmap, cs, human) if finite and cs["fingers"] else None
                 runs.append((fingers if finite else "NON-FINITE", v, moved))
             cls = [f"{f} {v[0]}/{v[1]}" if v else f for f, v, _ in runs]
             conv, ps, os_ = verdict(runs)
             same = len(set(cls)) == 1
             cond = "none" if b is None else f"rho50mm_beta{b}deg"
-            g_cls, g_ps, g_os, g_conv = g_rows[f"barrett/{scene}/{cond}/r0"]
+            g_cls, g_ps, g_os, g_conv = g_rows[f"{a.hand}/{scene}/{cond}/r0"]
             n += 1
             n_m += conv
             n_g += g_conv
@@ -621,6 +655,8 @@ def main():
     ap.add_argument("--elliptic", action="store_true",
                     help="with --converge: elliptic friction cones and impratio 10 (MuJoCo's "
                          "advice for grasping) instead of its defaults")
+    ap.add_argument("--hand", default="barrett",
+                    help="with --converge: the hand folder under hands/ (barrett, karlsruhe, ...)")
     ap.add_argument("--scenes", nargs="*", default=["large_diameter", "small_diameter",
                     "abducted_thumb", "pinch", "power_sphere", "precision_disc"])
     a = ap.parse_args()
@@ -631,13 +667,21 @@ def main():
     if a.converge:
         converge(a)
         return
-    plans = [graspmap_plan(a.graspmap, b) for b in BETAS]
+    # The timing comparison: Barrett Large Diameter, straight to where graspmap closed.
+    hand = Hand("barrett")
+    plans = []
+    for b in BETAS:
+        t = graspmap_trial(a.graspmap, "large_diameter", b)
+        wp = {w["kind"]: w for w in t["execution"]["waypoints"]}
+        t["execution"]["waypoints"] = [wp["start"], wp.get("close", wp["start"])]
+        plans.append(t)
+    cmds = hand.preshapes["wrap"]["close"]
     res = {}
     for _ in range(a.rounds):
         for dt in a.dt:
-            m = build_model(dt)
+            m = build_model(dt, hand=hand)
             t0 = time.perf_counter()
-            out = [mujoco_trial(m, s, c) for s, c in plans]
+            out = [mujoco_trial(m, hand, t, cmds) for t in plans]
             wall = time.perf_counter() - t0
             sim = sum(o[0] for o in out)
             res.setdefault(("mujoco " + mujoco.__version__, dt), []).append(
