@@ -504,13 +504,18 @@ def contact_set(m, d, hand):
             "fingers": [{"finger": k, "contacts": v} for k, v in sorted(fingers.items())]}
 
 
+def write_json(path, obj):
+    with open(path, "w") as f:
+        json.dump(obj, f)
+
+
 def graspmap_sweep(exe, dt):
     spec = {"version": 1, "name": "mujoco_compare", "hands": ["barrett"],
             "scenes": ["large_diameter"], "include_no_error": True, "rho_m": [0.05],
             "directions": 6, "hold_test": False, "params": {"dt": dt}}
     with tempfile.TemporaryDirectory() as d:
         sp = os.path.join(d, "spec.json")
-        json.dump(spec, open(sp, "w"))
+        write_json(sp, spec)
         t0 = time.perf_counter()
         subprocess.run([exe, "sweep", sp, "--threads", "1", "--no-logs", "--out",
                         os.path.join(d, "out")], cwd=REPO, check=True, capture_output=True)
@@ -525,11 +530,11 @@ def vf_score(exe, cs, human_cs):
     """graspmap's own VF evaluation (`graspmap vf --against`) of a contact set."""
     with tempfile.TemporaryDirectory() as d:
         a, b = os.path.join(d, "robot.json"), os.path.join(d, "human.json")
-        json.dump(cs, open(a, "w"))
-        json.dump(human_cs, open(b, "w"))
+        write_json(a, cs)
+        write_json(b, human_cs)
         out = subprocess.run([exe, "vf", a, "--against", b, "--json"], cwd=REPO,
                              capture_output=True, text=True)
-    if out.returncode != 0:  # no contact: nothing to score
+    if out.returncode != 0:  # an empty contact set: nothing to score
         return None
     c = json.loads(out.stdout)["comparison"]
     return c["robot_vfs"], c["human_vfs"], c["position_error_mm"], c["orientation_error_deg"]
@@ -541,7 +546,7 @@ def graspmap_converge(exe, hand, scenes):
             "include_no_error": True, "rho_m": [0.05], "directions": 6, "hold_test": False}
     with tempfile.TemporaryDirectory() as d:
         sp, js = os.path.join(d, "spec.json"), os.path.join(d, "study.json")
-        json.dump(spec, open(sp, "w"))
+        write_json(sp, spec)
         # Exit 1 means "not every trial converged"; the JSON is written either way.
         out = subprocess.run([exe, "converge", sp, "--json", js], cwd=REPO, capture_output=True,
                              text=True)
