@@ -132,12 +132,10 @@ class Hand:
     def __init__(self, name):
         import xml.etree.ElementTree as ET
         folder = os.path.join(REPO, "hands", name)
-        self.name = name
         self.json = json.load(open(os.path.join(folder, "hand.json")))
         self.urdf = os.path.join(folder, self.json["urdf"])
         self.preshapes = json.load(open(os.path.join(folder, "preshapes.json")))["preshapes"]
         root = ET.parse(self.urdf).getroot()
-        self.robot = root.get("name")
         self.limits, self.mimics, children = {}, {}, set()
         for j in root.findall("joint"):
             children.add(j.find("child").get("link"))
