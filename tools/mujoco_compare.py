@@ -162,7 +162,7 @@ class Hand:
 
 
 def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=False,
-                hand=None):
+                hand=None, hand_friction=None):
     """The hand from its URDF, welded to a mocap body, over the scene's object (a free body
     named "object", frame = its URDF link frame = graspmap's object frame) and fixtures
     (static), all read from the scene JSON and the URDFs it names. Every actuated joint has a
@@ -197,6 +197,9 @@ def build_model(dt, scene="large_diameter", weld_timeconst=None, grasp_options=F
     # The arm carries the hand's weight (graspmap's arm holds it with a 5000 N/m coupling).
     for b in spec.bodies:
         b.gravcomp = 1.0
+    if hand_friction is not None:  # the URDF's geoms, before the scene's are added
+        for g in spec.geoms:
+            g.friction = [hand_friction, 0.005, 0.0001]
     spec.option.gravity = [0, 0, -9.81]
     sc_path = os.path.join(REPO, "scenes", f"{scene}.json")
     sc = json.load(open(sc_path))
@@ -591,7 +594,7 @@ def converge(a):
     grasped = []
     for scene in a.scenes:
         models = [build_model(dt, scene, weld_timeconst=0.004, grasp_options=a.elliptic,
-                              hand=hand) for dt in a.converge_dt]
+                              hand=hand, hand_friction=a.hand_friction) for dt in a.converge_dt]
         human = json.loads(subprocess.run(
             [a.graspmap, "run", "--scene", f"scenes/{scene}.json", "--hand", "human", "--json"],
             cwd=REPO, check=True, capture_output=True, text=True).stdout)["contact_set"]
@@ -658,6 +661,9 @@ def main():
     ap.add_argument("--elliptic", action="store_true",
                     help="with --converge: elliptic friction cones and impratio 10 (MuJoCo's "
                          "advice for grasping) instead of its defaults")
+    ap.add_argument("--hand-friction", type=float, default=0.8,
+                    help="with --converge: friction of the hand's geoms (default graspmap's "
+                         "hand_friction 0.8; MuJoCo's own default is 1)")
     ap.add_argument("--hand", default="barrett",
                     help="with --converge: the hand folder under hands/ (barrett, karlsruhe, ...)")
     ap.add_argument("--scenes", nargs="*", default=["large_diameter", "small_diameter",
