@@ -577,9 +577,10 @@ def verdict(runs):
 
 def converge(a):
     """Is a trial's grasp the same when MuJoCo's timestep is halved? The criterion of
-    graspmap's convergence study (docs/convergence.md) on every Barrett trial of the default
-    sweep but the hold test: the same fingers on the object and VF counts at every timestep,
-    VF errors within 3 mm / 5 degrees. Prints MuJoCo's rows and graspmap's for the same trials."""
+    graspmap's convergence study (docs/convergence.md) on every trial of the hand in the
+    default sweep but the hold test: the same fingers on the object and VF counts at every
+    timestep, VF errors within 3 mm / 5 degrees. Prints MuJoCo's rows and graspmap's for the
+    same trials."""
     import mujoco
     dts = " · ".join(f"{dt * 1e3:g}" for dt in a.converge_dt)
     print(f"MuJoCo {mujoco.__version__} at {dts} ms; graspmap at its defaults, dt/2, dt/4 and "
