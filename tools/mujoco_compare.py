@@ -67,6 +67,10 @@ def quat_wxyz(xyzw):
     return np.array([w, x, y, z])
 
 
+def conj(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
 def rotate(q, v):
     w, x, y, z = q
     u = np.array([x, y, z])
@@ -278,8 +282,7 @@ def palm_to_base(trial):
     start = {w["kind"]: w for w in trial["execution"]["waypoints"]}["start"]
     k = min(trial["trace"], key=lambda k: abs(k["joints"]["t"] - start["t"]))
     q = quat_wxyz(start["orientation_xyzw"])
-    qc = np.array([q[0], -q[1], -q[2], -q[3]])
-    return rotate(qc, np.array(k["wrist"]) - np.array(start["position"]))
+    return rotate(conj(q), np.array(k["wrist"]) - np.array(start["position"]))
 
 
 def mujoco_trial(m, hand, trial, close_cmds, clutch=True):
@@ -288,21 +291,12 @@ def mujoco_trial(m, hand, trial, close_cmds, clutch=True):
     Returns (simulated s, fingers on the object, finite, contact set, object moved while
     closing in m)."""
     import mujoco
-    d = mujoco.MjData(m)
-    obj_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
     off = palm_to_base(trial)
     poses = []
     for w in trial["execution"]["waypoints"]:
         q = quat_wxyz(w["orientation_xyzw"])
         poses.append((np.array(w["position"]) + rotate(q, off), q))
-    p0, q0 = poses[0]
-    free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
-    d.qpos[free:free + 3] = p0
-    d.qpos[free + 3:free + 7] = q0
-    set_preshape(m, d, hand, trial["execution"]["preshape_joints"])
-    d.mocap_pos[0] = p0
-    d.mocap_quat[0] = q0
-    mujoco.mj_forward(m, d)
+    d, obj_id = start_hand(m, hand, trial, *poses[0])
     dt = m.opt.timestep
     steps = 0
     for (pa, qa), (pb, qb) in zip(poses, poses[1:]):
@@ -322,11 +316,33 @@ def mujoco_trial(m, hand, trial, close_cmds, clutch=True):
         t += dt
         if closing.step_done():
             break
-    closing.restore()
+    return finish(m, d, hand, closing, steps * dt, obj_id, obj_at_close)
+
+
+def start_hand(m, hand, trial, p0, q0):
+    """A fresh state with the hand base at (p0, q0), the mocap body on it, the hand in
+    graspmap's preshape. Returns (data, the object's body id)."""
+    import mujoco
+    d = mujoco.MjData(m)
+    free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
+    d.qpos[free:free + 3] = p0
+    d.qpos[free + 3:free + 7] = q0
+    set_preshape(m, d, hand, trial["execution"]["preshape_joints"])
+    d.mocap_pos[0], d.mocap_quat[0] = p0, q0
+    mujoco.mj_forward(m, d)
+    return d, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
+
+
+def finish(m, d, hand, closing, sim_s, obj_id, obj_at_close):
+    """Put the model back and read the trial: (simulated s, fingers on the object, finite,
+    contact set, object moved while closing in m)."""
+    if closing is not None:
+        closing.restore()
     cs = contact_set(m, d, hand)
     fingers = "+".join(sorted(f["finger"] for f in cs["fingers"])) or "-"
-    return (steps * dt, fingers, bool(np.all(np.isfinite(d.qpos))), cs,
-            float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)))
+    moved = float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)) if obj_at_close is not None \
+        else float("nan")
+    return sim_s, fingers, bool(np.all(np.isfinite(d.qpos))), cs, moved
 
 
 class Closing:
@@ -416,8 +432,6 @@ def mujoco_traced_trial(m, hand, trial, close_cmds, clutch=True):
     compliance are graspmap's and only the fingers and the object are MuJoCo's; the fingers
     start closing when graspmap's did and close as graspmap's do (`Closing`)."""
     import mujoco
-    d = mujoco.MjData(m)
-    obj_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "object")
     tr = trial["trace"]
     ts = np.array([k["joints"]["t"] for k in tr])
     ps = np.array([k["wrist"] for k in tr])
@@ -429,14 +443,9 @@ def mujoco_traced_trial(m, hand, trial, close_cmds, clutch=True):
         q = qs[i] + (qs[i + 1] - qs[i]) * u
         return ps[i] + (ps[i + 1] - ps[i]) * u, q / np.linalg.norm(q)
 
-    p0, q0 = wrist(0.0)
+    d, obj_id = start_hand(m, hand, trial, *wrist(0.0))
     free = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
     fdof = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "carrier_joint")]
-    d.qpos[free:free + 3] = p0
-    d.qpos[free + 3:free + 7] = q0
-    set_preshape(m, d, hand, trial["execution"]["preshape_joints"])
-    d.mocap_pos[0], d.mocap_quat[0] = p0, q0
-    mujoco.mj_forward(m, d)
     t_close = {w["kind"]: w for w in trial["execution"]["waypoints"]}["close"]["t"]
     dt, t, obj_at_close, closing = m.opt.timestep, 0.0, None, None
     while t < t_close + CLOSE_TIMEOUT_S:
@@ -447,23 +456,18 @@ def mujoco_traced_trial(m, hand, trial, close_cmds, clutch=True):
         d.mocap_pos[0], d.mocap_quat[0] = pa, qa
         d.qpos[free:free + 3], d.qpos[free + 3:free + 7] = pa, qa
         dq = np.zeros(4)
-        mujoco.mju_mulQuat(dq, qb, np.array([qa[0], -qa[1], -qa[2], -qa[3]]))
+        mujoco.mju_mulQuat(dq, qb, conj(qa))
         w_world = np.zeros(3)
         mujoco.mju_quat2Vel(w_world, dq, dt)
         d.qvel[fdof:fdof + 3] = (pb - pa) / dt
-        d.qvel[fdof + 3:fdof + 6] = rotate(np.array([qa[0], -qa[1], -qa[2], -qa[3]]), w_world)
+        d.qvel[fdof + 3:fdof + 6] = rotate(conj(qa), w_world)  # a free joint's is local
         if closing is None and t >= t_close:
             closing, obj_at_close = Closing(m, d, hand, close_cmds, clutch), d.xpos[obj_id].copy()
         mujoco.mj_step(m, d)
         t += dt
         if closing is not None and closing.step_done():
             break
-    if closing is not None:
-        closing.restore()
-    cs = contact_set(m, d, hand)
-    fingers = "+".join(sorted(f["finger"] for f in cs["fingers"])) or "-"
-    return (fingers, bool(np.all(np.isfinite(d.qpos))), cs,
-            float(np.linalg.norm(d.xpos[obj_id] - obj_at_close)))
+    return finish(m, d, hand, closing, t, obj_id, obj_at_close)
 
 
 def contact_set(m, d, hand):
@@ -604,11 +608,8 @@ def converge(a):
             cmds = hand.preshapes[t["execution"]["preshape"]]["close"]
             runs = []
             for m in models:
-                if a.traced:
-                    fingers, finite, cs, moved = mujoco_traced_trial(m, hand, t, cmds,
-                                                                     not a.coupled)
-                else:
-                    _, fingers, finite, cs, moved = mujoco_trial(m, hand, t, cmds, not a.coupled)
+                replica = mujoco_traced_trial if a.traced else mujoco_trial
+                _, fingers, finite, cs, moved = replica(m, hand, t, cmds, not a.coupled)
                 v = vf_score(a.graspmap, cs, human) if finite and cs["fingers"] else None
                 runs.append((fingers if finite else "NON-FINITE", v, moved))
             cls = [f"{f} {v[0]}/{v[1]}" if v else f for f, v, _ in runs]
