@@ -323,6 +323,11 @@ pub enum Command {
         /// `params`), e.g. --param touch_on_hand=true; repeatable.
         #[arg(long = "param", value_name = "KEY=VALUE")]
         params: Vec<String>,
+        /// An earlier study's JSON (`--json` of a previous run): also print which trials this
+        /// study converges that it did not and the other way round, and whose class at the
+        /// defaults changed (in the JSON too, as `compare`).
+        #[arg(long, value_name = "EARLIER.json")]
+        compare: Option<PathBuf>,
     },
     /// Physical-faithfulness audit of a finished sweep (DIR/trials/): perfect data held, no
     /// hand–fixture force above the arm's limit, no penetration > 2 mm, object moved < 10 mm

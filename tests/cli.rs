@@ -805,6 +805,134 @@ fn converge_studies_a_spec_with_a_parameter_changed() {
     assert!(!bad.exists());
 }
 
+/// `converge --compare EARLIER.json` says which trials an earlier study converged that this one
+/// does not (and the other way round), whose class at the defaults changed, and which trials
+/// only one of them has; a file that is not a study is refused before any physics, naming it,
+/// and the earlier study is never overwritten.
+#[test]
+fn converge_compares_with_an_earlier_study() {
+    let d = setup("cli_converge_compare");
+    let spec = write(
+        &d,
+        "s.json",
+        r#"{"version": 1, "name": "s", "hands": ["barrett"], "scenes": ["pinch"],
+            "rho_m": [], "hold_test": false}"#,
+    );
+    let first = d.join("first.json");
+    let (code, _, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--json",
+        first.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&first).unwrap()).unwrap();
+    let converged = v["study"]["rows"][0]["converged"].as_bool().unwrap();
+    // An earlier study that differs: the trial's verdict flipped, its class at the defaults
+    // another outcome, and a trial this spec does not have.
+    let mut e = v.clone();
+    let id = "barrett/pinch/none/r0";
+    e["study"]["rows"][0]["converged"] = serde_json::json!(!converged);
+    e["study"]["rows"][0]["classes"][0]["outcome"] = serde_json::json!("missed");
+    let mut extra = e["study"]["rows"][0].clone();
+    extra["id"] = serde_json::json!("karlsruhe/pinch/none/r0");
+    e["study"]["rows"].as_array_mut().unwrap().push(extra);
+    let earlier = write(&d, "earlier.json", &e.to_string());
+    let before = std::fs::read(&earlier).unwrap();
+    let second = d.join("second.json");
+    let (code, out, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--compare",
+        earlier.to_str().unwrap(),
+        "--json",
+        second.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    assert!(out.contains("(1 trials in both)"), "{out}");
+    assert!(
+        out.contains("only in") && out.contains("karlsruhe/pinch/none/r0"),
+        "{out}"
+    );
+    let w: serde_json::Value = serde_json::from_slice(&std::fs::read(&second).unwrap()).unwrap();
+    let diff = &w["compare"]["diff"];
+    let ids = |k: &str| diff[k].clone();
+    let (lost, gained) = if converged {
+        (serde_json::json!([]), serde_json::json!([id]))
+    } else {
+        (serde_json::json!([id]), serde_json::json!([]))
+    };
+    assert_eq!((ids("lost"), ids("gained")), (lost, gained), "{diff}");
+    assert_eq!(ids("class_changed"), serde_json::json!([id]));
+    assert_eq!(
+        ids("only_earlier"),
+        serde_json::json!(["karlsruhe/pinch/none/r0"])
+    );
+    assert_eq!(
+        diff["converged"],
+        serde_json::json!([!converged as u8, converged as u8])
+    );
+    assert_eq!(std::fs::read(&earlier).unwrap(), before);
+    // The same study against itself: nothing moved, and no "compare" key without --compare.
+    let (code, _, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--compare",
+        first.to_str().unwrap(),
+        "--json",
+        second.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{err}");
+    let w: serde_json::Value = serde_json::from_slice(&std::fs::read(&second).unwrap()).unwrap();
+    for k in [
+        "lost",
+        "gained",
+        "class_changed",
+        "only_earlier",
+        "only_now",
+    ] {
+        assert_eq!(w["compare"]["diff"][k], serde_json::json!([]), "{k}");
+    }
+    assert!(v.get("compare").is_none());
+    // Not a study, a missing file, and the study as the output: refused, naming the file,
+    // before the physics runs, writing nothing.
+    let not_study = write(&d, "not.json", r#"{"study": {"settings": []}}"#);
+    let third = d.join("third.json");
+    for (bad, says) in [
+        (not_study.clone(), "no study.rows".to_string()),
+        (
+            d.join("missing.json"),
+            format!("{}:", d.join("missing.json").display()),
+        ),
+    ] {
+        let (code, _, err) = graspmap(&[
+            "converge",
+            spec.to_str().unwrap(),
+            "--compare",
+            bad.to_str().unwrap(),
+            "--json",
+            third.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains(&says) && err.contains(bad.to_str().unwrap()),
+            "{err}"
+        );
+        assert!(!third.exists());
+    }
+    let (code, _, err) = graspmap(&[
+        "converge",
+        spec.to_str().unwrap(),
+        "--compare",
+        earlier.to_str().unwrap(),
+        "--json",
+        earlier.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is the --compare study"), "{err}");
+    assert_eq!(std::fs::read(&earlier).unwrap(), before);
+}
+
 #[test]
 fn data_folders_are_found_from_any_working_directory() {
     // From a directory without hands/ or scenes/, the binary finds the checkout it was built

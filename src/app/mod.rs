@@ -154,10 +154,11 @@ pub fn run(mut cli: Cli) -> Result<i32> {
             only_hands,
             only_scenes,
             params,
+            compare,
         } => trials::converge(
             hands,
             spec.as_deref(),
-            [out.as_deref(), json.as_deref()],
+            [out.as_deref(), json.as_deref(), compare.as_deref()],
             scenes_dir,
             *threads,
             [only_hands, only_scenes],

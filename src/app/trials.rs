@@ -316,11 +316,12 @@ fn restrict(
     Ok(())
 }
 
-/// `converge [SPEC]`: exit 1 unless every trial converged.
+/// `converge [SPEC]`: exit 1 unless every trial converged. `files`: the table's and the
+/// JSON's outputs, and an earlier study's JSON to compare with.
 pub(super) fn converge(
     hands_dir: &Path,
     spec: Option<&Path>,
-    [out, json]: [Option<&Path>; 2],
+    [out, json, compare]: [Option<&Path>; 3],
     scenes_dir: &Path,
     threads: usize,
     [only_hands, only_scenes]: [&[String]; 2],
@@ -342,6 +343,29 @@ pub(super) fn converge(
             crate::error::refuse_input_as_output("--json", j, p, "the sweep spec")?;
         }
     }
+    // The earlier study is read (and checked) before hours of physics, and never written.
+    let earlier = match compare {
+        Some(c) => {
+            for (flag, o) in [("--out", out), ("--json", json)] {
+                if let Some(o) = o {
+                    crate::error::refuse_input_as_output(flag, o, c, "the --compare study")?;
+                }
+            }
+            let v: serde_json::Value = crate::error::read_json(c)?;
+            let empty = crate::sweep::convergence::Study {
+                settings: Vec::new(),
+                probe: String::new(),
+                rows: Vec::new(),
+                references: Vec::new(),
+            };
+            crate::sweep::convergence::compare_with(&v, &empty).map_err(|reason| Error::Parse {
+                path: c.to_path_buf(),
+                reason,
+            })?;
+            Some((c, v))
+        }
+        None => None,
+    };
     let mut spec = match spec {
         Some(p) => crate::sweep::SweepSpec::load(p)?,
         None => crate::sweep::SweepSpec::default_spec(),
@@ -392,19 +416,35 @@ pub(super) fn converge(
             .collect();
         md = format!("Parameters over the defaults: {}.\n\n{md}", set.join(", "));
     }
+    let diff = match &earlier {
+        Some((c, v)) => {
+            let d = crate::sweep::convergence::compare_with(v, &study).map_err(|reason| {
+                Error::Parse {
+                    path: c.to_path_buf(),
+                    reason,
+                }
+            })?;
+            md.push_str(&format!("\n{}", d.markdown(&c.display().to_string())));
+            Some((c, d))
+        }
+        None => None,
+    };
     print!("{md}");
     if let Some(o) = out {
         crate::error::write_atomic(o, md.as_bytes())?;
         println!("wrote {}", o.display());
     }
     if let Some(j) = json {
-        let doc = serde_json::json!({
+        let mut doc = serde_json::json!({
             "sweep": spec.name,
             "params": spec.params,
             "study": study,
             "ensembles": study.ensembles(),
             "hand_scenes": study.hand_scenes(),
         });
+        if let Some((c, d)) = &diff {
+            doc["compare"] = serde_json::json!({ "earlier": c.display().to_string(), "diff": d });
+        }
         let text = crate::error::to_json_pretty(&doc, &j.display().to_string())?;
         crate::error::write_atomic(j, text.as_bytes())?;
         println!("wrote {}", j.display());
