@@ -897,9 +897,18 @@ fn converge_compares_with_an_earlier_study() {
     // Not a study, a missing file, and the study as the output: refused, naming the file,
     // before the physics runs, writing nothing.
     let not_study = write(&d, "not.json", r#"{"study": {"settings": []}}"#);
+    let bad_row = write(
+        &d,
+        "row.json",
+        r#"{"study": {"rows": [{"id": "a/b/none/r0"}]}}"#,
+    );
     let third = d.join("third.json");
     for (bad, says) in [
         (not_study.clone(), "no study.rows".to_string()),
+        (
+            bad_row,
+            "study.rows[0] ('a/b/none/r0'): missing field".to_string(),
+        ),
         (
             d.join("missing.json"),
             format!("{}:", d.join("missing.json").display()),

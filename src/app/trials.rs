@@ -316,8 +316,8 @@ fn restrict(
     Ok(())
 }
 
-/// `converge [SPEC]`: exit 1 unless every trial converged. `files`: the table's and the
-/// JSON's outputs, and an earlier study's JSON to compare with.
+/// `converge [SPEC]`: exit 1 unless every trial converged. `--out`, `--json` (outputs) and
+/// `--compare` (an earlier study's JSON, read only).
 pub(super) fn converge(
     hands_dir: &Path,
     spec: Option<&Path>,
@@ -352,17 +352,13 @@ pub(super) fn converge(
                 }
             }
             let v: serde_json::Value = crate::error::read_json(c)?;
-            let empty = crate::sweep::convergence::Study {
-                settings: Vec::new(),
-                probe: String::new(),
-                rows: Vec::new(),
-                references: Vec::new(),
-            };
-            crate::sweep::convergence::compare_with(&v, &empty).map_err(|reason| Error::Parse {
-                path: c.to_path_buf(),
-                reason,
+            let e = crate::sweep::convergence::EarlierStudy::from_json(&v).map_err(|reason| {
+                Error::Parse {
+                    path: c.to_path_buf(),
+                    reason,
+                }
             })?;
-            Some((c, v))
+            Some((c, e))
         }
         None => None,
     };
@@ -416,19 +412,11 @@ pub(super) fn converge(
             .collect();
         md = format!("Parameters over the defaults: {}.\n\n{md}", set.join(", "));
     }
-    let diff = match &earlier {
-        Some((c, v)) => {
-            let d = crate::sweep::convergence::compare_with(v, &study).map_err(|reason| {
-                Error::Parse {
-                    path: c.to_path_buf(),
-                    reason,
-                }
-            })?;
-            md.push_str(&format!("\n{}", d.markdown(&c.display().to_string())));
-            Some((c, d))
-        }
-        None => None,
-    };
+    let diff = earlier.as_ref().map(|(c, e)| {
+        let d = e.diff(&study);
+        md.push_str(&format!("\n{}", d.markdown(&c.display().to_string())));
+        (c, d)
+    });
     print!("{md}");
     if let Some(o) = out {
         crate::error::write_atomic(o, md.as_bytes())?;

@@ -951,79 +951,93 @@ pub struct StudyDiff {
     pub only_now: Vec<String>,
 }
 
-/// What `compare_with` needs of an earlier study's row (`converge --json`: `study.rows[i]`).
-#[derive(Deserialize)]
+/// What a comparison needs of an earlier study's row (`converge --json`: `study.rows[i]`).
+#[derive(Clone, Debug, Deserialize)]
 struct EarlierRow {
-    id: String,
     converged: bool,
     same_class: bool,
     knife_edge: bool,
     classes: Vec<serde_json::Value>,
 }
 
-/// Compares this study with an earlier one, given as the document `converge --json` writes;
-/// `Err` says what the document lacks.
-pub fn compare_with(
-    earlier: &serde_json::Value,
-    now: &Study,
-) -> std::result::Result<StudyDiff, String> {
-    let rows = earlier
-        .pointer("/study/rows")
-        .and_then(|r| r.as_array())
-        .ok_or("not a study written by `graspmap converge --json` (it has no study.rows)")?;
-    let mut before = std::collections::BTreeMap::new();
-    for (i, r) in rows.iter().enumerate() {
-        let r: EarlierRow =
-            serde_json::from_value(r.clone()).map_err(|e| format!("study.rows[{i}]: {e}"))?;
-        if r.classes.is_empty() {
-            return Err(format!("study.rows[{i}] ('{}'): no classes", r.id));
+/// An earlier study, read from the document `converge --json` writes, to compare a new one
+/// with (`converge --compare`).
+#[derive(Clone, Debug)]
+pub struct EarlierStudy {
+    rows: std::collections::BTreeMap<String, EarlierRow>,
+}
+
+impl EarlierStudy {
+    /// Reads the rows of a `converge --json` document; `Err` says what it lacks.
+    pub fn from_json(doc: &serde_json::Value) -> std::result::Result<Self, String> {
+        let rows = doc
+            .pointer("/study/rows")
+            .and_then(|r| r.as_array())
+            .ok_or("not a study written by `graspmap converge --json` (it has no study.rows)")?;
+        let mut by_id = std::collections::BTreeMap::new();
+        for (i, r) in rows.iter().enumerate() {
+            let id = r["id"]
+                .as_str()
+                .ok_or_else(|| format!("study.rows[{i}]: no string 'id'"))?;
+            let row: EarlierRow = serde_json::from_value(r.clone())
+                .map_err(|e| format!("study.rows[{i}] ('{id}'): {e}"))?;
+            if row.classes.is_empty() {
+                return Err(format!("study.rows[{i}] ('{id}'): no classes"));
+            }
+            if by_id.insert(id.to_string(), row).is_some() {
+                return Err(format!("study.rows[{i}]: trial '{id}' twice"));
+            }
         }
-        if before.insert(r.id.clone(), r).is_some() {
-            return Err(format!("study.rows[{i}]: trial '{}' twice", rows[i]["id"]));
-        }
+        Ok(EarlierStudy { rows: by_id })
     }
-    let mut d = StudyDiff {
-        common: 0,
-        converged: [0; 2],
-        same_class: [0; 2],
-        knife_edges: [0; 2],
-        lost: Vec::new(),
-        gained: Vec::new(),
-        class_changed: Vec::new(),
-        only_earlier: Vec::new(),
-        only_now: Vec::new(),
-    };
-    for r in &now.rows {
-        let Some(b) = before.get(&r.id) else {
-            d.only_now.push(r.id.clone());
-            continue;
+
+    /// How `now` differs from this study.
+    pub fn diff(&self, now: &Study) -> StudyDiff {
+        let mut d = StudyDiff {
+            common: 0,
+            converged: [0; 2],
+            same_class: [0; 2],
+            knife_edges: [0; 2],
+            lost: Vec::new(),
+            gained: Vec::new(),
+            class_changed: Vec::new(),
+            only_earlier: Vec::new(),
+            only_now: Vec::new(),
         };
-        d.common += 1;
         let tally = |n: &mut [usize; 2], was: bool, is: bool| {
             n[0] += was as usize;
             n[1] += is as usize;
         };
-        tally(&mut d.converged, b.converged, r.converged);
-        tally(&mut d.same_class, b.same_class, r.same_class);
-        tally(&mut d.knife_edges, b.knife_edge, r.knife_edge);
-        match (b.converged, r.converged) {
-            (true, false) => d.lost.push(r.id.clone()),
-            (false, true) => d.gained.push(r.id.clone()),
-            _ => {}
+        for r in &now.rows {
+            let Some(b) = self.rows.get(&r.id) else {
+                d.only_now.push(r.id.clone());
+                continue;
+            };
+            d.common += 1;
+            tally(&mut d.converged, b.converged, r.converged);
+            tally(&mut d.same_class, b.same_class, r.same_class);
+            tally(&mut d.knife_edges, b.knife_edge, r.knife_edge);
+            match (b.converged, r.converged) {
+                (true, false) => d.lost.push(r.id.clone()),
+                (false, true) => d.gained.push(r.id.clone()),
+                _ => {}
+            }
+            // Compared as JSON, the form the earlier study was written in.
+            let first = r.classes.first().and_then(|c| serde_json::to_value(c).ok());
+            if first.as_ref() != Some(&b.classes[0]) {
+                d.class_changed.push(r.id.clone());
+            }
         }
-        let first = r.classes.first().and_then(|c| serde_json::to_value(c).ok());
-        if first.as_ref() != Some(&b.classes[0]) {
-            d.class_changed.push(r.id.clone());
-        }
+        let now_ids: std::collections::BTreeSet<&str> =
+            now.rows.iter().map(|r| r.id.as_str()).collect();
+        d.only_earlier = self
+            .rows
+            .keys()
+            .filter(|id| !now_ids.contains(id.as_str()))
+            .cloned()
+            .collect();
+        d
     }
-    let now_ids: std::collections::BTreeSet<&str> =
-        now.rows.iter().map(|r| r.id.as_str()).collect();
-    d.only_earlier = before
-        .keys()
-        .filter(|id| !now_ids.contains(id.as_str()))
-        .cloned()
-        .collect();
-    Ok(d)
 }
 
 impl StudyDiff {
