@@ -849,7 +849,7 @@ fn converge_compares_with_an_earlier_study() {
         second.to_str().unwrap(),
     ]);
     assert!(code == 0 || code == 1, "{err}");
-    assert!(out.contains("(1 trials in both)"), "{out}");
+    assert!(out.contains("(1 trial in both)"), "{out}");
     assert!(
         out.contains("only in") && out.contains("karlsruhe/pinch/none/r0"),
         "{out}"

@@ -706,6 +706,157 @@ impl Study {
     }
 }
 
+/// How a study differs from an earlier one (`converge --compare EARLIER.json`): the counts over
+/// the trials both studied, and which trials moved. What every "Tried … and not adopted"
+/// section of docs/convergence.md reports for a lever.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct StudyDiff {
+    /// Trials in both studies.
+    pub common: usize,
+    /// Converged among them: earlier, now.
+    pub converged: [usize; 2],
+    /// Keep their class among them: earlier, now.
+    pub same_class: [usize; 2],
+    /// Knife edges among them: earlier, now.
+    pub knife_edges: [usize; 2],
+    /// Converged earlier, not now.
+    pub lost: Vec<String>,
+    /// Converged now, not earlier.
+    pub gained: Vec<String>,
+    /// Trials whose class at the first setting (the study's defaults) differs.
+    pub class_changed: Vec<String>,
+    /// Trials only the earlier study has.
+    pub only_earlier: Vec<String>,
+    /// Trials only this study has.
+    pub only_now: Vec<String>,
+}
+
+/// What a comparison needs of an earlier study's row (`converge --json`: `study.rows[i]`).
+#[derive(Clone, Debug, Deserialize)]
+struct EarlierRow {
+    converged: bool,
+    same_class: bool,
+    knife_edge: bool,
+    classes: Vec<serde_json::Value>,
+}
+
+/// An earlier study, read from the document `converge --json` writes, to compare a new one
+/// with (`converge --compare`).
+#[derive(Clone, Debug)]
+pub struct EarlierStudy {
+    rows: std::collections::BTreeMap<String, EarlierRow>,
+}
+
+impl EarlierStudy {
+    /// Reads the rows of a `converge --json` document; `Err` says what it lacks.
+    pub fn from_json(doc: &serde_json::Value) -> std::result::Result<Self, String> {
+        let rows = doc
+            .pointer("/study/rows")
+            .and_then(|r| r.as_array())
+            .ok_or("not a study written by `graspmap converge --json` (it has no study.rows)")?;
+        let mut by_id = std::collections::BTreeMap::new();
+        for (i, r) in rows.iter().enumerate() {
+            let id = r["id"]
+                .as_str()
+                .ok_or_else(|| format!("study.rows[{i}]: no string 'id'"))?;
+            let row: EarlierRow = serde_json::from_value(r.clone())
+                .map_err(|e| format!("study.rows[{i}] ('{id}'): {e}"))?;
+            if row.classes.is_empty() {
+                return Err(format!("study.rows[{i}] ('{id}'): no classes"));
+            }
+            if by_id.insert(id.to_string(), row).is_some() {
+                return Err(format!("study.rows[{i}]: trial '{id}' twice"));
+            }
+        }
+        Ok(EarlierStudy { rows: by_id })
+    }
+
+    /// How `now` differs from this study.
+    pub fn diff(&self, now: &Study) -> StudyDiff {
+        let mut d = StudyDiff {
+            common: 0,
+            converged: [0; 2],
+            same_class: [0; 2],
+            knife_edges: [0; 2],
+            lost: Vec::new(),
+            gained: Vec::new(),
+            class_changed: Vec::new(),
+            only_earlier: Vec::new(),
+            only_now: Vec::new(),
+        };
+        let tally = |n: &mut [usize; 2], was: bool, is: bool| {
+            n[0] += was as usize;
+            n[1] += is as usize;
+        };
+        for r in &now.rows {
+            let Some(b) = self.rows.get(&r.id) else {
+                d.only_now.push(r.id.clone());
+                continue;
+            };
+            d.common += 1;
+            tally(&mut d.converged, b.converged, r.converged);
+            tally(&mut d.same_class, b.same_class, r.same_class);
+            tally(&mut d.knife_edges, b.knife_edge, r.knife_edge);
+            match (b.converged, r.converged) {
+                (true, false) => d.lost.push(r.id.clone()),
+                (false, true) => d.gained.push(r.id.clone()),
+                _ => {}
+            }
+            // Compared as JSON, the form the earlier study was written in.
+            let first = r.classes.first().and_then(|c| serde_json::to_value(c).ok());
+            if first.as_ref() != Some(&b.classes[0]) {
+                d.class_changed.push(r.id.clone());
+            }
+        }
+        let now_ids: std::collections::BTreeSet<&str> =
+            now.rows.iter().map(|r| r.id.as_str()).collect();
+        d.only_earlier = self
+            .rows
+            .keys()
+            .filter(|id| !now_ids.contains(id.as_str()))
+            .cloned()
+            .collect();
+        d
+    }
+}
+
+impl StudyDiff {
+    /// The comparison as Markdown, `earlier` naming the earlier study.
+    pub fn markdown(&self, earlier: &str) -> String {
+        let list = |ids: &[String]| {
+            if ids.is_empty() {
+                String::new()
+            } else {
+                format!(": {}", ids.join(", "))
+            }
+        };
+        let mut s = format!(
+            "Against {earlier} ({} {} in both): converged {} → {}, keep class {} → {}, knife edges {} → {}.\n\n- lost {}{}\n- gained {}{}\n- class at the defaults changed in {}{}\n",
+            self.common,
+            if self.common == 1 { "trial" } else { "trials" },
+            self.converged[0],
+            self.converged[1],
+            self.same_class[0],
+            self.same_class[1],
+            self.knife_edges[0],
+            self.knife_edges[1],
+            self.lost.len(),
+            list(&self.lost),
+            self.gained.len(),
+            list(&self.gained),
+            self.class_changed.len(),
+            list(&self.class_changed),
+        );
+        if !self.only_earlier.is_empty() {
+            s += &format!("- only in {earlier}: {}\n", self.only_earlier.join(", "));
+        }
+        if !self.only_now.is_empty() {
+            s += &format!("- only in this study: {}\n", self.only_now.join(", "));
+        }
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::{
@@ -923,155 +1074,5 @@ mod tests {
         assert!(one.ensembles().is_empty());
         assert!(!one.markdown().contains("Ensembles:"));
         assert!(one.markdown().contains("1 of 1 agree"));
-    }
-}
-
-/// How a study differs from an earlier one (`converge --compare PRIOR.json`): the counts over
-/// the trials both studied, and which trials moved. What every "Tried … and not adopted"
-/// section of docs/convergence.md reports for a lever.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct StudyDiff {
-    /// Trials in both studies.
-    pub common: usize,
-    /// Converged among them: earlier, now.
-    pub converged: [usize; 2],
-    /// Keep their class among them: earlier, now.
-    pub same_class: [usize; 2],
-    /// Knife edges among them: earlier, now.
-    pub knife_edges: [usize; 2],
-    /// Converged earlier, not now.
-    pub lost: Vec<String>,
-    /// Converged now, not earlier.
-    pub gained: Vec<String>,
-    /// Trials whose class at the first setting (the study's defaults) differs.
-    pub class_changed: Vec<String>,
-    /// Trials only the earlier study has.
-    pub only_earlier: Vec<String>,
-    /// Trials only this study has.
-    pub only_now: Vec<String>,
-}
-
-/// What a comparison needs of an earlier study's row (`converge --json`: `study.rows[i]`).
-#[derive(Clone, Debug, Deserialize)]
-struct EarlierRow {
-    converged: bool,
-    same_class: bool,
-    knife_edge: bool,
-    classes: Vec<serde_json::Value>,
-}
-
-/// An earlier study, read from the document `converge --json` writes, to compare a new one
-/// with (`converge --compare`).
-#[derive(Clone, Debug)]
-pub struct EarlierStudy {
-    rows: std::collections::BTreeMap<String, EarlierRow>,
-}
-
-impl EarlierStudy {
-    /// Reads the rows of a `converge --json` document; `Err` says what it lacks.
-    pub fn from_json(doc: &serde_json::Value) -> std::result::Result<Self, String> {
-        let rows = doc
-            .pointer("/study/rows")
-            .and_then(|r| r.as_array())
-            .ok_or("not a study written by `graspmap converge --json` (it has no study.rows)")?;
-        let mut by_id = std::collections::BTreeMap::new();
-        for (i, r) in rows.iter().enumerate() {
-            let id = r["id"]
-                .as_str()
-                .ok_or_else(|| format!("study.rows[{i}]: no string 'id'"))?;
-            let row: EarlierRow = serde_json::from_value(r.clone())
-                .map_err(|e| format!("study.rows[{i}] ('{id}'): {e}"))?;
-            if row.classes.is_empty() {
-                return Err(format!("study.rows[{i}] ('{id}'): no classes"));
-            }
-            if by_id.insert(id.to_string(), row).is_some() {
-                return Err(format!("study.rows[{i}]: trial '{id}' twice"));
-            }
-        }
-        Ok(EarlierStudy { rows: by_id })
-    }
-
-    /// How `now` differs from this study.
-    pub fn diff(&self, now: &Study) -> StudyDiff {
-        let mut d = StudyDiff {
-            common: 0,
-            converged: [0; 2],
-            same_class: [0; 2],
-            knife_edges: [0; 2],
-            lost: Vec::new(),
-            gained: Vec::new(),
-            class_changed: Vec::new(),
-            only_earlier: Vec::new(),
-            only_now: Vec::new(),
-        };
-        let tally = |n: &mut [usize; 2], was: bool, is: bool| {
-            n[0] += was as usize;
-            n[1] += is as usize;
-        };
-        for r in &now.rows {
-            let Some(b) = self.rows.get(&r.id) else {
-                d.only_now.push(r.id.clone());
-                continue;
-            };
-            d.common += 1;
-            tally(&mut d.converged, b.converged, r.converged);
-            tally(&mut d.same_class, b.same_class, r.same_class);
-            tally(&mut d.knife_edges, b.knife_edge, r.knife_edge);
-            match (b.converged, r.converged) {
-                (true, false) => d.lost.push(r.id.clone()),
-                (false, true) => d.gained.push(r.id.clone()),
-                _ => {}
-            }
-            // Compared as JSON, the form the earlier study was written in.
-            let first = r.classes.first().and_then(|c| serde_json::to_value(c).ok());
-            if first.as_ref() != Some(&b.classes[0]) {
-                d.class_changed.push(r.id.clone());
-            }
-        }
-        let now_ids: std::collections::BTreeSet<&str> =
-            now.rows.iter().map(|r| r.id.as_str()).collect();
-        d.only_earlier = self
-            .rows
-            .keys()
-            .filter(|id| !now_ids.contains(id.as_str()))
-            .cloned()
-            .collect();
-        d
-    }
-}
-
-impl StudyDiff {
-    /// The comparison as Markdown, `earlier` naming the earlier study.
-    pub fn markdown(&self, earlier: &str) -> String {
-        let list = |ids: &[String]| {
-            if ids.is_empty() {
-                String::new()
-            } else {
-                format!(": {}", ids.join(", "))
-            }
-        };
-        let mut s = format!(
-            "Against {earlier} ({} trials in both): converged {} → {}, keep class {} → {}, knife edges {} → {}.\n\n- lost {}{}\n- gained {}{}\n- class at the defaults changed in {}{}\n",
-            self.common,
-            self.converged[0],
-            self.converged[1],
-            self.same_class[0],
-            self.same_class[1],
-            self.knife_edges[0],
-            self.knife_edges[1],
-            self.lost.len(),
-            list(&self.lost),
-            self.gained.len(),
-            list(&self.gained),
-            self.class_changed.len(),
-            list(&self.class_changed),
-        );
-        if !self.only_earlier.is_empty() {
-            s += &format!("- only in {earlier}: {}\n", self.only_earlier.join(", "));
-        }
-        if !self.only_now.is_empty() {
-            s += &format!("- only in this study: {}\n", self.only_now.join(", "));
-        }
-        s
     }
 }
