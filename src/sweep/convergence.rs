@@ -709,7 +709,7 @@ impl Study {
 /// How a study differs from an earlier one (`converge --compare EARLIER.json`): the counts over
 /// the trials both studied, and which trials moved. What every "Tried … and not adopted"
 /// section of docs/convergence.md reports for a lever.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct StudyDiff {
     /// Trials in both studies.
     pub common: usize,
@@ -759,8 +759,8 @@ impl EarlierStudy {
             let id = r["id"]
                 .as_str()
                 .ok_or_else(|| format!("study.rows[{i}]: no string 'id'"))?;
-            let row: EarlierRow = serde_json::from_value(r.clone())
-                .map_err(|e| format!("study.rows[{i}] ('{id}'): {e}"))?;
+            let row =
+                EarlierRow::deserialize(r).map_err(|e| format!("study.rows[{i}] ('{id}'): {e}"))?;
             if row.classes.is_empty() {
                 return Err(format!("study.rows[{i}] ('{id}'): no classes"));
             }
@@ -773,17 +773,7 @@ impl EarlierStudy {
 
     /// How `now` differs from this study.
     pub fn diff(&self, now: &Study) -> StudyDiff {
-        let mut d = StudyDiff {
-            common: 0,
-            converged: [0; 2],
-            same_class: [0; 2],
-            knife_edges: [0; 2],
-            lost: Vec::new(),
-            gained: Vec::new(),
-            class_changed: Vec::new(),
-            only_earlier: Vec::new(),
-            only_now: Vec::new(),
-        };
+        let mut d = StudyDiff::default();
         let tally = |n: &mut [usize; 2], was: bool, is: bool| {
             n[0] += was as usize;
             n[1] += is as usize;
